@@ -1,0 +1,233 @@
+"""The simulated hand and object: one model, one data, and the index arrays to read them fast.
+
+:class:`HandSim` is what the environments and the demo step. It compiles the scene for a prism
+once, looks every name up once (joints, actuators, sites, geoms: the names of
+:mod:`palm_roll_env.constants`), and from then on reads and writes MuJoCo's arrays through
+precomputed index arrays only, so that nothing in the step path spells a name.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from palm_roll_env.constants import (
+    ARM_ACTUATORS,
+    ARM_JOINTS,
+    HAND_ACTUATORS,
+    HAND_JOINTS,
+    OBJECT_BODY,
+    OBJECT_JOINT,
+    PALM_GEOM,
+    PALM_SITE,
+)
+from palm_roll_env.poses import object_pose_on_palm, pose_to_qpos, resting_face
+from palm_roll_env.prism import PrismSpec
+from palm_roll_env.scene import ShapeVariation, build_model
+
+__all__ = ["HandSim"]
+
+
+def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> NDArray[np.intp]:
+    ids = np.array([mujoco.mj_name2id(model, kind, name) for name in names], dtype=np.intp)
+    missing = [name for name, i in zip(names, ids, strict=True) if i < 0]
+    if missing:
+        raise ValueError(f"the model lacks {kind.name[6:].lower()}s named {missing}")
+    return ids
+
+
+class HandSim:
+    """The hand, its arm mount, the table and one prism, compiled and ready to step.
+
+    Args:
+        prism: The simulated object.
+        variation: Departures of the simulated object from the ideal prism (Fig. 8).
+
+    Attributes:
+        model, data: MuJoCo's model and data.
+        prism: The simulated object.
+        actuator_ids: Actuators in the order arm mount (6) then hand (20), as in
+            :data:`~palm_roll_env.constants.ARM_ACTUATORS` and ``HAND_ACTUATORS``.
+        arm_qpos, hand_qpos, hand_qvel: qpos/qvel addresses of the mount and hand joints.
+    """
+
+    def __init__(self, prism: PrismSpec, variation: ShapeVariation | None = None) -> None:
+        self.prism = prism
+        self.variation = variation or ShapeVariation()
+        self.model = build_model(prism, self.variation)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.actuator_ids = _ids(m, mujoco.mjtObj.mjOBJ_ACTUATOR, ARM_ACTUATORS + HAND_ACTUATORS)
+        arm_joints = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, ARM_JOINTS)
+        hand_joints = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, HAND_JOINTS)
+        self.arm_qpos = m.jnt_qposadr[arm_joints]
+        self.arm_qvel = m.jnt_dofadr[arm_joints]
+        self.hand_qpos = m.jnt_qposadr[hand_joints]
+        self.hand_qvel = m.jnt_dofadr[hand_joints]
+        self.palm_site = int(_ids(m, mujoco.mjtObj.mjOBJ_SITE, (PALM_SITE,))[0])
+        self.palm_geom = int(_ids(m, mujoco.mjtObj.mjOBJ_GEOM, (PALM_GEOM,))[0])
+        self.object_body = int(_ids(m, mujoco.mjtObj.mjOBJ_BODY, (OBJECT_BODY,))[0])
+        object_joint = int(_ids(m, mujoco.mjtObj.mjOBJ_JOINT, (OBJECT_JOINT,))[0])
+        self.object_qpos = int(m.jnt_qposadr[object_joint])
+        self.object_qvel = int(m.jnt_dofadr[object_joint])
+        self.object_geoms = np.flatnonzero(m.geom_bodyid == self.object_body)
+        self._is_object_geom = np.zeros(m.ngeom, dtype=bool)
+        self._is_object_geom[self.object_geoms] = True
+        static = m.geom_bodyid == 0
+        planes = m.geom_type == int(mujoco.mjtGeom.mjGEOM_PLANE)
+        self._is_floor_geom = static & planes
+        self._is_table_geom = static & ~planes
+        self._is_hand_geom = ~static & ~self._is_object_geom
+        self.ctrl_low = m.actuator_ctrlrange[self.actuator_ids, 0].copy()
+        self.ctrl_high = m.actuator_ctrlrange[self.actuator_ids, 1].copy()
+        #: Control vector of the palm-up home pose (every joint target at 0, within range).
+        self.home_ctrl = np.clip(0.0, self.ctrl_low, self.ctrl_high)
+        self._renderer: mujoco.Renderer | None = None
+
+    # --- state --------------------------------------------------------------------------
+    def reset_palm_up(self) -> None:
+        """Reset to the palm-up home pose with the actuators holding it."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.ctrl[self.actuator_ids] = self.home_ctrl
+        mujoco.mj_forward(self.model, self.data)
+
+    def pose_arm(self, targets: NDArray[np.float64]) -> None:
+        """Put the arm mount at ``targets`` (one value per ARM_JOINTS entry) and hold it there.
+
+        Sets the joint positions and the mount actuators' targets alike, with zero velocity,
+        so that the hand starts at rest in that pose.
+        """
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != (len(ARM_JOINTS),):
+            raise ValueError(
+                f"arm targets have shape {targets.shape}; give {len(ARM_JOINTS)} values, "
+                f"one per joint of {ARM_JOINTS}"
+            )
+        self.data.qpos[self.arm_qpos] = targets
+        self.data.qvel[self.arm_qvel] = 0.0
+        self.data.ctrl[self.actuator_ids[: len(ARM_JOINTS)]] = targets
+        mujoco.mj_forward(self.model, self.data)
+
+    def place_on_palm(
+        self,
+        face: int,
+        spot: tuple[float, float] = (0.0, 0.0),
+        clearance: float = 0.0,
+        yaw: float = 0.0,
+    ) -> None:
+        """Put the object at rest on ``face`` above ``spot`` (hand-frame x, z) of the palm.
+
+        ``yaw`` turns it about the palm normal (rad); see :func:`object_pose_on_palm`.
+        """
+        pos, rot = object_pose_on_palm(
+            self.prism, face, *self.palm_pose(), spot=spot, clearance=clearance, yaw=yaw
+        )
+        self.set_object_pose(pos, rot)
+
+    def set_object_pose(self, pos: NDArray[np.float64], rot: NDArray[np.float64]) -> None:
+        """Set the object's world pose and zero its velocity."""
+        self.data.qpos[self.object_qpos : self.object_qpos + 7] = pose_to_qpos(pos, rot)
+        self.data.qvel[self.object_qvel : self.object_qvel + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, nstep: int = 1) -> None:
+        """Advance the physics ``nstep`` timesteps."""
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    # --- reading ------------------------------------------------------------------------
+    def palm_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World position and 3x3 orientation of the hand frame."""
+        return (
+            self.data.site_xpos[self.palm_site].copy(),
+            self.data.site_xmat[self.palm_site].reshape(3, 3).copy(),
+        )
+
+    def object_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World position and 3x3 orientation of the object frame."""
+        return (
+            self.data.xpos[self.object_body].copy(),
+            self.data.xmat[self.object_body].reshape(3, 3).copy(),
+        )
+
+    def com_in_hand(self) -> NDArray[np.float64]:
+        """The object's centre of mass in the hand frame."""
+        palm_pos, palm_rot = self.palm_pose()
+        return palm_rot.T @ (self.data.xipos[self.object_body] - palm_pos)
+
+    def object_rot_in_hand(self) -> NDArray[np.float64]:
+        """Orientation of the object frame in the hand frame."""
+        _, palm_rot = self.palm_pose()
+        return palm_rot.T @ self.data.xmat[self.object_body].reshape(3, 3)
+
+    def resting_face(self) -> int:
+        """The face of the object that points most nearly into the palm."""
+        return resting_face(self.prism, self.object_rot_in_hand())
+
+    def object_velocity(self) -> NDArray[np.float64]:
+        """World linear velocity of the object's centre of mass and its angular velocity."""
+        out = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.object_body, out, 0
+        )
+        return np.concatenate([out[3:], out[:3]])
+
+    def _object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+        """Other geoms touching the object, and the signed distances of those contacts."""
+        n = self.data.ncon
+        geoms = self.data.contact.geom[:n]
+        mine = self._is_object_geom[geoms]
+        touching = mine[:, 0] ^ mine[:, 1]
+        other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])[touching]
+        return other, self.data.contact.dist[:n][touching]
+
+    def hand_contact_count(self) -> int:
+        """Number of contacts between the object and the hand (palm or fingers)."""
+        other, _ = self._object_contacts()
+        return int(np.count_nonzero(self._is_hand_geom[other]))
+
+    def object_touches_world(self) -> tuple[bool, bool]:
+        """Whether the object touches (the table, the floor)."""
+        other, _ = self._object_contacts()
+        return bool(np.any(self._is_table_geom[other])), bool(np.any(self._is_floor_geom[other]))
+
+    def object_touches_palm(self) -> bool:
+        """Whether any contact joins the object and the palm's collision box."""
+        other, dist = self._object_contacts()
+        return bool(np.any((other == self.palm_geom) & (dist <= 1e-4)))
+
+    def object_penetration(self) -> float:
+        """Deepest penetration (m, >= 0) of the object into anything it touches."""
+        _, dist = self._object_contacts()
+        return float(max(0.0, -dist.min())) if dist.size else 0.0
+
+    def warning_count(self) -> int:
+        """How many MuJoCo warnings were raised since the last reset."""
+        return int(sum(w.number for w in self.data.warning))
+
+    # --- pictures -----------------------------------------------------------------------
+    def render(self, camera: str, width: int = 640, height: int = 480) -> NDArray[np.uint8]:
+        """An RGB image (height, width, 3) from the named camera."""
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != (
+            width,
+            height,
+        ):
+            self.close()
+            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+        self._renderer.update_scene(self.data, camera=camera)
+        return self._renderer.render()
+
+    def save_picture(self, path: Path, cameras: tuple[str, ...] = ("side", "overview")) -> None:
+        """Write the named cameras' views side by side to a PNG file."""
+        from PIL import Image
+
+        frames = [self.render(camera) for camera in cameras]
+        Image.fromarray(np.concatenate(frames, axis=1)).save(path)
+
+    def close(self) -> None:
+        """Free the renderer, if one was made."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

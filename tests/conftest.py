@@ -1,0 +1,12 @@
+"""Shared test set-up: headless rendering and the repository root."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+# Rendering without a display goes through EGL; it must be chosen before mujoco is imported.
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+ROOT = Path(__file__).resolve().parents[1]
