@@ -10,8 +10,13 @@ mount, the table, lights and cameras) and adds the object described by a
 * its collision shape is one convex mesh per convex piece of the cross-section
   (:meth:`PrismSpec.convex_pieces`): MuJoCo collides a mesh as its convex hull, so a
   non-convex prism (the star) built from one mesh would be touched on its hull, not its shape;
-* its geoms have contact ``priority`` 1, so the object's friction coefficient is the one used in
-  every contact with the hand and the table (MuJoCo otherwise takes the larger of the two).
+* its geoms have contact ``priority`` 1, so the object's friction coefficient and contact
+  softness are the ones used in every contact with the hand and the table (MuJoCo otherwise
+  takes the larger friction of the two);
+* its contacts are stiffer than MuJoCo's default (``solref`` time constant 5 ms instead of
+  20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of 2.2
+  mm, and rests 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid impacts the paper's
+  energy model assumes.
 
 :class:`ShapeVariation` holds the paper's relaxed assumptions (Fig. 8): rough faces, made of
 small seeded bumps on the joining faces, and slightly non-parallel end faces.
@@ -34,6 +39,8 @@ __all__ = ["ShapeVariation", "build_model", "build_spec"]
 #: The object's friction vector is (sliding, torsional, rolling); these are the last two.
 _TORSIONAL_FRICTION = 0.005
 _ROLLING_FRICTION = 0.0001
+#: Contact time constant (s) and damping ratio of the object's contacts.
+_OBJECT_SOLREF = (0.005, 1.0)
 #: Largest accepted bump height for rough faces (m).
 _MAX_ROUGHNESS = 0.005
 
@@ -118,6 +125,7 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
             meshname=mesh.name,
             friction=friction,
             priority=1,
+            solref=list(_OBJECT_SOLREF),
             density=0.0,
             rgba=[0.85, 0.45, 0.15, 1.0],
         )
@@ -129,24 +137,25 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
 
 
 def _add_orientation_marker(body: mujoco.MjsBody, prism: PrismSpec) -> None:
-    """A visual-only stripe on the +x end face along the object's +z axis.
+    """Visual-only stripes on both end faces along the object's +z axis.
 
     The arrow of the paper's figures: it makes the object's orientation readable in pictures
-    taken by the side camera. It has no mass and takes part in no contact.
+    from either side. It has no mass and takes part in no contact.
     """
     hull = prism.hull_vertices
     centre = prism.com[1:]
     extent = 0.35 * float(np.min(np.linalg.norm(hull - centre, axis=1)))
-    body.add_geom(
-        name=f"{OBJECT_BODY}_marker",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[0.0005, 0.1 * extent + 0.0005, extent],
-        pos=[prism.length / 2.0 + 0.0005, float(centre[0]), float(centre[1]) + extent],
-        contype=0,
-        conaffinity=0,
-        density=0.0,
-        rgba=[0.1, 0.1, 0.9, 1.0],
-    )
+    for side in (1.0, -1.0):
+        body.add_geom(
+            name=f"{OBJECT_BODY}_marker{'+' if side > 0 else '-'}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.0005, 0.1 * extent + 0.0005, extent],
+            pos=[side * (prism.length / 2.0 + 0.0005), float(centre[0]), float(centre[1]) + extent],
+            contype=0,
+            conaffinity=0,
+            density=0.0,
+            rgba=[0.1, 0.1, 0.9, 1.0],
+        )
 
 
 def _add_bumps(
@@ -171,6 +180,7 @@ def _add_bumps(
                 pos=[x, float(centre_yz[0]), float(centre_yz[1])],
                 friction=friction,
                 priority=1,
+                solref=list(_OBJECT_SOLREF),
                 density=0.0,
                 rgba=[0.6, 0.3, 0.1, 1.0],
             )

@@ -15,12 +15,15 @@ TILT = ARM_JOINTS.index("mount_tilt")
 
 
 def _drop(mass: float, seconds: float = 2.0) -> tuple[float, float, HandSim]:
+    """Release the cube 5 mm above the palm; its drift after landing and deepest penetration."""
     sim = HandSim(get_prism("cube").with_changes(mass=mass))
     sim.reset_palm_up()
-    sim.place_on_palm(0, clearance=0.001)
-    sim.step(200)  # land and settle for 0.2 s
-    start = sim.com_in_hand()
+    sim.place_on_palm(0, clearance=0.005)
     penetration = 0.0
+    for _ in range(200):  # fall, land and settle for 0.2 s
+        sim.step()
+        penetration = max(penetration, sim.object_penetration())
+    start = sim.com_in_hand()
     for _ in range(round(seconds * 1000)):
         sim.step()
         penetration = max(penetration, sim.object_penetration())
