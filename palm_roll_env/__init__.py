@@ -25,12 +25,18 @@ __all__ = [
     "CATALOGUE",
     "CycleGeometry",
     "Face",
+    "ObjectPrior",
     "PrismSpec",
+    "Randomization",
     "ShapeVariation",
+    "VisionSensor",
     "build_model",
     "build_spec",
+    "estimate_pose",
     "get_prism",
     "prism_names",
 ]
 
 __version__ = "0.1.0"
+
+register_envs()

@@ -1,0 +1,103 @@
+"""GraspRoll-v0: pick a prism off the table, bring it onto the palm and roll it to a face."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+
+from palm_roll_env.constants import ARM_JOINTS, HAND_HOME_POS, TABLE_TOP_Z
+from palm_roll_env.poses import object_pose_on_palm
+from palm_roll_env.randomization import Variation
+from palm_roll_env.roll_env import RollEnv
+
+__all__ = ["GraspRollEnv"]
+
+#: World (x, y) of the object's centre of mass on the table at the start.
+TABLE_SPOT = (0.0, 0.0)
+#: Height (m) of the palm surface above the top of the object at the start.
+HAND_CLEARANCE = 0.06
+#: Seeded perturbation of the object's start on the table: shift (m) and turn (rad).
+TABLE_JITTER = 0.003
+TABLE_ANGLE_JITTER = 0.05
+#: The object must have left the table by this time (s).
+TABLE_TIME_LIMIT = 10.0
+#: The table frame used to place the object: x = world y, y = world z (up), z = world x, like
+#: the palm-up hand frame, so that the object's x axis lies along world y.
+_TABLE_FRAME = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+class GraspRollEnv(RollEnv):
+    """
+    ## Description
+
+    The paper's whole task: a prism rests on ``initial_face`` on the table; the Shadow
+    Dexterous Hand, palm-down above it on its 6-DOF arm mount, must grasp it, turn palm-up,
+    drop it on the palm and roll it until it rests on ``target_face`` on the palm
+    (``controllers.ExpertPolicy`` runs the paper's grasp, transport, roll and corrections).
+
+    Everything not listed below is as in :class:`~palm_roll_env.palm_roll.PalmRollEnv`:
+    frames, observation (the vision block, joint positions and velocities, palm pose; goals as
+    (cos, sin) of the roll angle about the hand x-axis, relative to the palm), reward terms,
+    ``info`` keys, arguments.
+
+    ## Action Space
+
+    ``"full"`` only (the default here): a ``Box(-1, 1, (26,), float32)`` of position targets
+    for the 6 arm-mount and 20 hand actuators, mapped linearly onto their control ranges, in
+    the order of the PalmRoll-v0 table.
+
+    ## Starting State
+
+    The object rests on ``initial_face`` on the table (top at z = 0.40 m) with its centre of
+    mass above world (x, y) = (0, 0) and its joining edges along world y, shifted by up to
+    3 mm and turned by up to 0.05 rad about the vertical (seeded). The hand is palm-down
+    (``mount_roll`` = pi) with its palm surface 6 cm above the top of the object, fingers
+    straight, the actuators holding that pose.
+
+    ## Episode End
+
+    Termination: success as in PalmRoll-v0 (at rest on ``target_face``, touching the palm);
+    failure when the object touches the floor, is still touching the table after 10 s, or
+    its centre of mass is more than 0.35 m from the palm centre (``info["dropped"]``); or when
+    the simulation diverges (``info["sim_unstable"]``). Truncation: 2000 steps (20 s).
+
+    ## Arguments
+
+    Those of PalmRoll-v0, with ``action_mode`` default ``"full"`` (the only mode); the drop
+    spot argument sets where on the palm the expert releases the object.
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    action_modes: ClassVar[tuple[str, ...]] = ("full",)
+    off_hand_distance: ClassVar[float] = 0.35
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("action_mode", "full")
+        super().__init__(**kwargs)
+
+    def _reset_task(self, variation: Variation) -> None:
+        rng = self.np_random
+        prism = self._prism
+        dx, dy = rng.uniform(-TABLE_JITTER, TABLE_JITTER, size=2)
+        yaw = float(rng.uniform(-TABLE_ANGLE_JITTER, TABLE_ANGLE_JITTER))
+        origin = np.array([TABLE_SPOT[0] + dx, TABLE_SPOT[1] + dy, TABLE_TOP_Z])
+        pos, rot = object_pose_on_palm(prism, self.initial_face, origin, _TABLE_FRAME, yaw=yaw)
+        top = float(np.max((prism.vertices3d() @ rot.T + pos)[:, 2]))
+        arm = np.zeros(len(ARM_JOINTS))
+        arm[ARM_JOINTS.index("mount_x")] = origin[0] - HAND_HOME_POS[0]
+        arm[ARM_JOINTS.index("mount_y")] = origin[1] - HAND_HOME_POS[1]
+        arm[ARM_JOINTS.index("mount_z")] = top + HAND_CLEARANCE - HAND_HOME_POS[2]
+        arm[ARM_JOINTS.index("mount_roll")] = math.pi
+        self.sim.pose_arm(arm)
+        self.sim.set_object_pose(pos, rot)
+
+    def _task_failure(self) -> bool:
+        on_table, on_floor = self.sim.object_touches_world()
+        far = float(np.linalg.norm(self.sim.com_in_hand())) > self.off_hand_distance
+        late = on_table and self.sim.data.time > TABLE_TIME_LIMIT
+        return on_floor or far or late

@@ -1,0 +1,185 @@
+"""PalmRoll-v0: roll a prism on the palm-up hand from one resting face to another."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from palm_roll_env.randomization import Variation
+from palm_roll_env.roll_env import RollEnv
+
+__all__ = ["PalmRollEnv"]
+
+#: Default seeded perturbation of the starting pose: drop-spot shift (m) and turn (rad).
+DROP_JITTER = 0.002
+ANGLE_JITTER = 0.02
+
+
+class PalmRollEnv(RollEnv):
+    """
+    ## Description
+
+    The palm half of the paper "Dexterous Manipulation Using Both Palm and Fingers": a
+    simulated Shadow Dexterous Hand, held palm-up by a 6-DOF arm mount, carries a prism that
+    rests on one of its faces at a spot of the palm. By tilting the palm about the hand x-axis
+    the prism is rolled face over face toward the fingertips (hand +z) and must come to rest on
+    the target face, still on the hand. The paper's energy-based controller solves it with one
+    tilt per contact cycle (``controllers.PalmExpert``); RL baselines learn it through the same
+    one-number ``"tilt"`` action.
+
+    Frames: the hand frame has its origin at the centre of the palm surface, x across the palm
+    (thumb side), y the palm normal, z toward the fingertips. The prism's joining edges lie
+    along its own x, aligned with the hand's x, so rolling is planar in the hand's y-z plane.
+    ``env.unwrapped.faces`` lists the resting faces in rolling order: rolling toward +z from
+    face i lands on face i + 1 (mod n).
+
+    ## Action Space
+
+    A ``Box(-1, 1, float32)``, mapped linearly onto each actuator's control range
+    (``ctrl = mid + a * half_range``). Two modes (``action_mode``):
+
+    ``"tilt"`` (default) -- shape (1,):
+
+    | Num | Action                           | Min | Max | Actuator       | Unit                      |
+    |-----|----------------------------------|-----|-----|----------------|---------------------------|
+    | 0   | palm tilt theta about hand x     | -1  | 1   | A_mount_tilt   | rad (target, rate-limited) |
+
+    The commanded tilt moves toward the action's target by at most ``max_tilt_rate`` rad/s
+    (a step change would slam the palm and throw the object); every other actuator holds the
+    palm-up pose. ``env.unwrapped.tilt_action(theta)`` gives the action for a tilt in rad.
+
+    ``"full"`` -- shape (26,): the position targets of every actuator, in this order:
+
+    | Num   | Action                                         | Actuators                         | Unit      |
+    |-------|------------------------------------------------|-----------------------------------|-----------|
+    | 0-2   | arm mount position along world x, y, z         | A_mount_x, A_mount_y, A_mount_z   | m         |
+    | 3     | mount yaw about world z                        | A_mount_yaw                       | rad       |
+    | 4     | mount roll about the forearm axis (pi: palm down) | A_mount_roll                   | rad       |
+    | 5     | mount tilt about hand x                        | A_mount_tilt                      | rad       |
+    | 6-7   | wrist deviation, flexion                       | A_WRJ2, A_WRJ1                    | rad       |
+    | 8-10  | first finger abduction, J3, J2+J1              | A_FFJ4, A_FFJ3, A_FFJ0            | rad       |
+    | 11-13 | middle finger                                  | A_MFJ4, A_MFJ3, A_MFJ0            | rad       |
+    | 14-16 | ring finger                                    | A_RFJ4, A_RFJ3, A_RFJ0            | rad       |
+    | 17-20 | little finger metacarpal, abduction, J3, J2+J1 | A_LFJ5, A_LFJ4, A_LFJ3, A_LFJ0    | rad       |
+    | 21-25 | thumb                                          | A_THJ5 ... A_THJ1                 | rad       |
+
+    The control ranges are the joint ranges of ``assets/README.md``; the J0 actuators drive a
+    finger's J2, which its J1 follows.
+
+    ## Observation Space
+
+    A ``Dict`` in the goal-conditioned layout of the Shadow Hand manipulation environments.
+    It holds what a vision sensor and the hand's encoders give -- never the simulator's true
+    object state (that is in ``info``).
+
+    ``observation`` -- shape (3k + 61,), k = ``vision_vertices``:
+
+    | Num            | Observation                                            | Unit  |
+    |----------------|--------------------------------------------------------|-------|
+    | 0 .. 3k-1      | world (x, y, z) of the k tracked object corners, noisy  | m     |
+    | 3k .. 3k+23    | hand joint positions, WRJ2 .. THJ1 (constants.HAND_JOINTS) | rad |
+    | 3k+24 .. 3k+47 | hand joint velocities, same order                      | rad/s |
+    | 3k+48 .. 3k+53 | arm mount joint positions (constants.ARM_JOINTS)       | m, rad |
+    | 3k+54 .. 3k+56 | world position of the palm-surface centre (hand frame origin) | m |
+    | 3k+57 .. 3k+60 | world orientation of the hand frame, quaternion (w, x, y, z) | - |
+
+    Corner j of the block is ``env.unwrapped.prior.tracked_corners[j]`` in the object frame;
+    each coordinate carries Gaussian noise of standard deviation ``vision_noise_std``.
+    :func:`palm_roll_env.vision.estimate_pose` turns the block into a pose estimate.
+
+    ``achieved_goal`` -- (cos a, sin a) of the object's roll angle a about the hand x-axis,
+    estimated from the vision block. ``desired_goal`` -- (cos, sin) of the roll angle at which
+    the target face rests on the palm (``PrismSpec.resting_orientation(target_face)``).
+
+    ## Rewards
+
+    The reward is the sum of three terms, each also in ``info``, and :meth:`compute_reward`
+    reproduces it from (achieved_goal, desired_goal, info) for hindsight relabelling. With
+    delta the angle between the goals (rad, in [0, pi]):
+
+    - ``reward_distance`` = -delta / pi: dense progress of the roll toward the target face;
+    - ``reward_success`` = 5 while delta < ``GOAL_TOLERANCE`` (0.35 rad);
+    - ``reward_drop`` = -10 on the step the object is lost (``info["dropped"]``).
+
+    The reward uses the observed (noisy) goal, as a learner would; success is judged on the
+    true state.
+
+    ## Starting State
+
+    Hand palm-up at its home pose, palm horizontal; the object at rest on ``initial_face``
+    with its centre of mass above ``drop_spot`` (default hand (x, z) = (0, -0.02) m, toward the
+    wrist, leaving room to roll toward the fingertips), shifted by up to 2 mm along the palm and
+    turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both).
+
+    ## Episode End
+
+    Termination:
+
+    1. success -- the object is at rest (centre-of-mass speed < 0.01 m/s and angular speed <
+       0.2 rad/s for 0.2 s) on ``target_face``, touching the palm (``info["is_success"]``);
+    2. failure -- the object is lost: it touches the table or the floor, or its centre of
+       mass is more than 0.15 m from the palm centre (``info["dropped"]``);
+    3. failure -- the simulation diverged (``info["sim_unstable"]``); the last healthy
+       observation is returned, never NaN.
+
+    Truncation: 500 steps (5 s at the default ``frame_skip`` of 10) by ``max_episode_steps``.
+
+    ## Information
+
+    True state for evaluation: ``object_pos``, ``object_quat`` (w, x, y, z), ``object_velocity``
+    (linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
+    (rad), ``contact_count`` (object-hand contacts), ``on_hand``, ``at_rest``, ``dropped``,
+    ``sim_unstable``, ``is_success``, ``time`` (s), and the reward terms.
+
+    ## Arguments
+
+    | Parameter          | Type                     | Default  | Description |
+    |--------------------|--------------------------|----------|-------------|
+    | `prism`            | str or PrismSpec         | "cube"   | catalogue name (`palm_roll_env.catalogue`) or a spec |
+    | `initial_face`     | int                      | 0        | face the object starts on |
+    | `target_face`      | int                      | 2        | face it must come to rest on |
+    | `mass`             | float or None            | None     | object mass (kg); None keeps the prism's |
+    | `friction`         | float or None            | None     | object friction coefficient; None keeps the prism's (1.5) |
+    | `com_offset`       | 3 floats or None         | None     | centre-of-mass offset (m); None keeps the prism's |
+    | `vision_noise_std` | float                    | 0.0      | std of the vision noise per coordinate (m) |
+    | `vision_vertices`  | int                      | 3        | corners the vision sensor tracks (>= 3) |
+    | `frame_skip`       | int                      | 10       | physics steps (1 ms) per env step |
+    | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
+    | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
+    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m) |
+    | `max_tilt_rate`    | float                    | 3.0      | tilt-mode rate limit (rad/s) |
+    | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
+    | `end_tilt`         | float                    | 0.0      | tilt of one end face (rad, Fig. 8a); the prior stays a prism |
+    | `prior_mass`       | float or None            | None     | mass the prior claims (kg), to model a wrong mass |
+    | `render_mode`      | str or None              | None     | "rgb_array" or "human" |
+    | `width`, `height`  | int                      | 640, 480 | rendered image size |
+    | `camera`           | str                      | "side"   | "side" (along hand x) or "overview" |
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    off_hand_distance: ClassVar[float] = 0.15
+
+    def _reset_task(self, variation: Variation) -> None:
+        rng = self.np_random
+        if self.randomization.drop_position is None:
+            shift = tuple(rng.uniform(-DROP_JITTER, DROP_JITTER, size=2))
+        else:
+            shift = variation.drop_shift
+        if self.randomization.drop_angle is None:
+            yaw = float(rng.uniform(-ANGLE_JITTER, ANGLE_JITTER))
+        else:
+            yaw = variation.drop_angle
+        spot = (self.drop_spot[0] + float(shift[0]), self.drop_spot[1] + float(shift[1]))
+        self.sim.place_on_palm(self.initial_face, spot=spot, yaw=yaw)
+
+    def _task_failure(self) -> bool:
+        on_table, on_floor = self.sim.object_touches_world()
+        far = float(np.linalg.norm(self.sim.com_in_hand())) > self.off_hand_distance
+        return on_table or on_floor or far
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)

@@ -1,0 +1,575 @@
+"""The machinery shared by PalmRoll-v0 and GraspRoll-v0: arguments, actions, observations, reward.
+
+:class:`RollEnv` is a thin base in the manner of Gymnasium's ``MujocoEnv``: it validates the
+keyword arguments, owns a :class:`~palm_roll_env.sim.HandSim`, maps actions onto the actuators,
+builds the goal-conditioned observation from the vision sensor, computes the reward and the
+episode's end, and keeps the simulation healthy. The two tasks differ only in their starting
+state and in what counts as a failure; they fill in the hooks :meth:`RollEnv._reset_task` and
+:meth:`RollEnv._task_failure`. Their class docstrings are the specification.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+from numpy.typing import NDArray
+
+from palm_roll_env.catalogue import get_prism, prism_names
+from palm_roll_env.constants import ARM_JOINTS, CAMERAS, HAND_JOINTS
+from palm_roll_env.prior import ObjectPrior
+from palm_roll_env.prism import PrismSpec
+from palm_roll_env.randomization import Randomization, Variation, sample_variation
+from palm_roll_env.scene import ShapeVariation
+from palm_roll_env.sim import HandSim
+from palm_roll_env.vision import VisionSensor, estimate_pose
+
+__all__ = [
+    "AT_REST_ANGULAR_SPEED",
+    "AT_REST_SPEED",
+    "AT_REST_TIME",
+    "GOAL_TOLERANCE",
+    "RollEnv",
+]
+
+#: The object counts as at rest below this centre-of-mass speed (m/s) ...
+AT_REST_SPEED = 0.01
+#: ... and this angular speed (rad/s) ...
+AT_REST_ANGULAR_SPEED = 0.2
+#: ... held for this long (s).
+AT_REST_TIME = 0.2
+#: The observed goal is reached when the estimated roll angle is within this (rad) of the
+#: target face's.
+GOAL_TOLERANCE = 0.35
+#: Reward weights: distance term per step, success bonus per step, penalty for losing the object.
+DISTANCE_WEIGHT = 1.0
+SUCCESS_BONUS = 5.0
+DROP_PENALTY = 10.0
+#: MuJoCo warnings that mean the simulation diverged or was reset by MuJoCo itself.
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+#: The mount tilt actuator's index among the env's actuators.
+_TILT = ARM_JOINTS.index("mount_tilt")
+
+
+def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name}={value!r} is not allowed; give an integer >= {minimum}")
+    return int(value)
+
+
+def _finite(name: str, value: Any, minimum: float = 0.0, strict: bool = False) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} is not a number") from None
+    ok = math.isfinite(number) and (number > minimum if strict else number >= minimum)
+    if not ok:
+        bound = f"> {minimum}" if strict else f">= {minimum}"
+        raise ValueError(f"{name}={value!r} is not allowed; give a finite number {bound}")
+    return number
+
+
+def roll_angle(rot_in_hand: NDArray[np.float64]) -> float:
+    """The object's rotation (rad) about the hand x-axis, read off its orientation in the hand."""
+    return math.atan2(rot_in_hand[2, 1], rot_in_hand[1, 1])
+
+
+class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
+    """Base of the rolling environments; see :class:`~palm_roll_env.palm_roll.PalmRollEnv`."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"]}
+    #: Action modes a task accepts.
+    action_modes: ClassVar[tuple[str, ...]] = ("full", "tilt")
+    #: Largest distance (m) of the object's centre of mass from the palm centre on the hand.
+    off_hand_distance: ClassVar[float] = 0.15
+    #: Default drop spot: hand-frame (x, z) of the palm point below the centre of mass.
+    default_drop_spot: ClassVar[tuple[float, float]] = (0.0, -0.02)
+
+    def __init__(
+        self,
+        prism: str | PrismSpec = "cube",
+        initial_face: int = 0,
+        target_face: int = 2,
+        mass: float | None = None,
+        friction: float | None = None,
+        com_offset: Sequence[float] | None = None,
+        vision_noise_std: float = 0.0,
+        vision_vertices: int = 3,
+        frame_skip: int = 10,
+        randomize: Randomization | Mapping[str, Any] | None = None,
+        action_mode: str = "tilt",
+        drop_spot: tuple[float, float] | None = None,
+        max_tilt_rate: float = 3.0,
+        rough_faces: float = 0.0,
+        end_tilt: float = 0.0,
+        prior_mass: float | None = None,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera: str = "side",
+    ) -> None:
+        EzPickle.__init__(
+            self,
+            prism=prism,
+            initial_face=initial_face,
+            target_face=target_face,
+            mass=mass,
+            friction=friction,
+            com_offset=com_offset,
+            vision_noise_std=vision_noise_std,
+            vision_vertices=vision_vertices,
+            frame_skip=frame_skip,
+            randomize=randomize,
+            action_mode=action_mode,
+            drop_spot=drop_spot,
+            max_tilt_rate=max_tilt_rate,
+            rough_faces=rough_faces,
+            end_tilt=end_tilt,
+            prior_mass=prior_mass,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera=camera,
+        )
+        base = self._resolve_prism(prism)
+        changes: dict[str, Any] = {}
+        if mass is not None:
+            changes["mass"] = _finite("mass", mass, strict=True)
+        if friction is not None:
+            changes["friction"] = _finite("friction", friction, strict=True)
+        if com_offset is not None:
+            changes["com_offset"] = tuple(float(v) for v in com_offset)
+        try:
+            self._base_prism = base.with_changes(**changes) if changes else base
+        except ValueError as error:
+            raise ValueError(f"invalid object arguments: {error}") from None
+        n = self._base_prism.n_faces
+        for name, face in (("initial_face", initial_face), ("target_face", target_face)):
+            if isinstance(face, bool) or not isinstance(face, (int, np.integer)):
+                raise ValueError(f"{name}={face!r} is not allowed; give a face index in 0..{n - 1}")
+            if not 0 <= face < n:
+                raise ValueError(
+                    f"{name}={face!r} is out of range; {base.name} has faces 0..{n - 1}"
+                )
+        self.initial_face = int(initial_face)
+        self.target_face = int(target_face)
+        self.frame_skip = _positive_int("frame_skip", frame_skip)
+        self._vision_noise_std = _finite("vision_noise_std", vision_noise_std)
+        self.vision_vertices = _positive_int("vision_vertices", vision_vertices, minimum=3)
+        self.randomization = Randomization.from_any(randomize)
+        if action_mode not in self.action_modes:
+            raise ValueError(
+                f"action_mode={action_mode!r} is not allowed here; "
+                f"choose one of {self.action_modes}"
+            )
+        self.action_mode = action_mode
+        spot = self.default_drop_spot if drop_spot is None else drop_spot
+        if len(spot) != 2 or not all(math.isfinite(float(v)) and abs(float(v)) < 0.1 for v in spot):
+            raise ValueError(
+                f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) within 0.1 m"
+            )
+        self.drop_spot = (float(spot[0]), float(spot[1]))
+        self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
+        self.shape_variation = ShapeVariation(rough_faces=rough_faces, end_tilt=end_tilt)
+        self._prior_mass = (
+            None if prior_mass is None else _finite("prior_mass", prior_mass, strict=True)
+        )
+        # "human" opens MuJoCo's viewer, which needs a display; without one it is not offered.
+        has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+        modes = ["rgb_array", "human"] if has_display else ["rgb_array"]
+        if render_mode is not None and render_mode not in modes:
+            raise ValueError(
+                f"render_mode={render_mode!r} is not allowed here; choose None or one of {modes}"
+                + ("" if has_display else " ('human' needs a display)")
+            )
+        self.render_mode = render_mode
+        self.width = _positive_int("width", width)
+        self.height = _positive_int("height", height)
+        if camera not in CAMERAS:
+            raise ValueError(f"camera={camera!r} is not allowed; choose one of {CAMERAS}")
+        self.camera = camera
+
+        self.sim = HandSim(self._base_prism, self.shape_variation)
+        self.sensor = VisionSensor(
+            self._base_prism.vertices3d(), self.vision_vertices, self._vision_noise_std
+        )
+        self.dt = self.sim.model.opt.timestep * self.frame_skip
+        self.metadata = {**self.metadata, "render_modes": modes, "render_fps": round(1.0 / self.dt)}
+        self._prism = self._base_prism
+        self._object_model = self._snapshot_object_model()
+        self._tilt_step = self.max_tilt_rate * self.dt
+        self._ctrl_mid = 0.5 * (self.sim.ctrl_low + self.sim.ctrl_high)
+        self._ctrl_half = 0.5 * (self.sim.ctrl_high - self.sim.ctrl_low)
+        self._target_angle = self._base_prism.resting_orientation(self.target_face)
+        self._viewer: Any = None
+
+        n_act = len(self.sim.actuator_ids) if action_mode == "full" else 1
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
+        n_obs = 3 * self.vision_vertices + 2 * len(HAND_JOINTS) + len(ARM_JOINTS) + 7
+        self.observation_space = spaces.Dict(
+            {
+                "observation": spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64),
+                "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
+                "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
+            }
+        )
+        self._last_obs: dict[str, NDArray[np.float64]] | None = None
+        self._rest_steps = 0
+        self._steps = 0
+        self._warnings_seen = 0
+
+    # --- arguments -------------------------------------------------------------------------
+    @staticmethod
+    def _resolve_prism(prism: str | PrismSpec) -> PrismSpec:
+        if isinstance(prism, PrismSpec):
+            return prism
+        if isinstance(prism, str):
+            return get_prism(prism)
+        raise ValueError(
+            f"prism={prism!r} is not allowed; give a PrismSpec or one of {list(prism_names())}"
+        )
+
+    # --- public attributes -----------------------------------------------------------------
+    @property
+    def faces(self) -> tuple[Any, ...]:
+        """The resting faces in rolling order: rolling toward +z from face i lands on i+1."""
+        return self._prism.faces
+
+    @property
+    def prior(self) -> ObjectPrior:
+        """The object model a controller may assume known (the paper's assumption 2)."""
+        prism = self._prism
+        if self._prior_mass is not None:
+            prism = prism.with_changes(mass=self._prior_mass)
+        return ObjectPrior(prism=prism, tracked_corners=self.sensor.model_points.copy())
+
+    @property
+    def simulated_prism(self) -> PrismSpec:
+        """The prism simulated in the current episode (after randomisation)."""
+        return self._prism
+
+    @property
+    def vision_noise_std(self) -> float:
+        """Standard deviation (m) of the vision noise in the current episode."""
+        return self.sensor.noise_std
+
+    def tilt_action(self, theta: float) -> NDArray[np.float32]:
+        """The tilt-mode action that commands the palm tilt ``theta`` (rad), clipped to range."""
+        i = _TILT
+        a = (theta - self._ctrl_mid[i]) / self._ctrl_half[i]
+        return np.array([np.clip(a, -1.0, 1.0)], dtype=np.float32)
+
+    # --- randomisation ---------------------------------------------------------------------
+    def _snapshot_object_model(self) -> dict[str, NDArray[np.float64]]:
+        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_geoms
+        return {
+            "body_mass": m.body_mass[body].copy(),
+            "body_inertia": m.body_inertia[body].copy(),
+            "body_ipos": m.body_ipos[body].copy(),
+            "body_iquat": m.body_iquat[body].copy(),
+            "geom_friction": m.geom_friction[geoms].copy(),
+        }
+
+    def _apply_variation(self, variation: Variation) -> None:
+        """Write the drawn mass, friction and centre of mass into the compiled model."""
+        changes: dict[str, Any] = {}
+        if variation.mass is not None:
+            changes["mass"] = variation.mass
+        if variation.friction is not None:
+            changes["friction"] = variation.friction
+        if variation.com_offset is not None:
+            changes["com_offset"] = tuple(
+                b + d
+                for b, d in zip(self._base_prism.com_offset, variation.com_offset, strict=True)
+            )
+        self._prism = self._base_prism.with_changes(**changes) if changes else self._base_prism
+        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_geoms
+        moments, quat = self._prism.principal_inertia()
+        m.body_mass[body] = self._prism.mass
+        m.body_inertia[body] = moments
+        m.body_iquat[body] = quat
+        m.body_ipos[body] = self._prism.com
+        m.geom_friction[geoms, 0] = self._prism.friction
+        self.sim.prism = self._prism
+        noise = variation.vision_noise_std
+        self.sensor.noise_std = self._vision_noise_std if noise is None else noise
+
+    # --- gymnasium API ---------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+        super().reset(seed=seed)
+        variation = sample_variation(self.randomization, self.np_random)
+        self._apply_variation(variation)
+        # mj_setConst works in data (it overwrites qpos): run it before placing anything.
+        mujoco.mj_setConst(self.sim.model, self.sim.data)
+        self.sim.reset_palm_up()
+        self._reset_task(variation)
+        mujoco.mj_forward(self.sim.model, self.sim.data)
+        self._hold_ctrl = self.sim.data.ctrl[self.sim.actuator_ids].copy()
+        self._tilt_target = float(self._hold_ctrl[_TILT])
+        self._rest_steps = 0
+        self._steps = 0
+        self._warnings_seen = self._divergence_count()
+        obs = self._get_obs()
+        self._last_obs = obs
+        info = self._get_info(obs, unstable=False, dropped=False)
+        if self.render_mode == "human":
+            self.render()
+        return self._copy_obs(obs), info
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
+        if self._last_obs is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != self.action_space.shape:
+            raise ValueError(
+                f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
+            )
+        self._apply_action(np.clip(np.nan_to_num(a), -1.0, 1.0))
+        self.sim.step(self.frame_skip)
+        self._steps += 1
+        unstable = self._diverged()
+        if unstable:
+            obs = self._last_obs
+        else:
+            obs = self._get_obs()
+            self._last_obs = obs
+        dropped = not unstable and self._task_failure()
+        info = self._get_info(obs, unstable=unstable, dropped=dropped)
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        terminated = bool(unstable or dropped or info["is_success"])
+        if self.render_mode == "human":
+            self.render()
+        return self._copy_obs(obs), reward, terminated, False, info
+
+    def _apply_action(self, a: NDArray[np.float64]) -> None:
+        sim = self.sim
+        if self.action_mode == "full":
+            sim.data.ctrl[sim.actuator_ids] = self._ctrl_mid + a * self._ctrl_half
+            return
+        command = self._ctrl_mid[_TILT] + a[0] * self._ctrl_half[_TILT]
+        step = float(np.clip(command - self._tilt_target, -self._tilt_step, self._tilt_step))
+        self._tilt_target += step
+        sim.data.ctrl[sim.actuator_ids] = self._hold_ctrl
+        sim.data.ctrl[sim.actuator_ids[_TILT]] = self._tilt_target
+
+    # --- hooks for the tasks ---------------------------------------------------------------
+    def _reset_task(self, variation: Variation) -> None:
+        """Put hand and object in the task's starting state (after reset_palm_up)."""
+        raise NotImplementedError
+
+    def _task_failure(self) -> bool:
+        """Whether the object is lost for this task (off the hand, on the floor, ...)."""
+        raise NotImplementedError
+
+    # --- observation -----------------------------------------------------------------------
+    def _get_obs(self) -> dict[str, NDArray[np.float64]]:
+        sim = self.sim
+        data = sim.data
+        obj_pos, obj_rot = sim.object_pose()
+        vertices = self.sensor.measure(obj_pos, obj_rot, self.np_random)
+        palm_pos, palm_rot = sim.palm_pose()
+        palm_quat = np.empty(4)
+        mujoco.mju_mat2Quat(palm_quat, palm_rot.ravel())
+        _, est_rot = estimate_pose(self.sensor.model_points, vertices)
+        angle = roll_angle(palm_rot.T @ est_rot)
+        observation = np.concatenate(
+            [
+                vertices.ravel(),
+                data.qpos[sim.hand_qpos],
+                data.qvel[sim.hand_qvel],
+                data.qpos[sim.arm_qpos],
+                palm_pos,
+                palm_quat,
+            ]
+        )
+        return {
+            "observation": observation,
+            "achieved_goal": np.array([math.cos(angle), math.sin(angle)]),
+            "desired_goal": np.array([math.cos(self._target_angle), math.sin(self._target_angle)]),
+        }
+
+    @staticmethod
+    def _copy_obs(obs: dict[str, NDArray[np.float64]]) -> dict[str, NDArray[np.float64]]:
+        return {key: value.copy() for key, value in obs.items()}
+
+    # --- reward ----------------------------------------------------------------------------
+    def compute_reward(
+        self,
+        achieved_goal: NDArray[np.float64],
+        desired_goal: NDArray[np.float64],
+        info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
+    ) -> NDArray[np.float64] | float:
+        """The reward for reaching ``achieved_goal`` when ``desired_goal`` is wanted.
+
+        Works on single goals (shape (2,)) and on batches (shape (n, 2)) with a matching
+        sequence of info dicts, as hindsight experience replay calls it. The reward is the sum
+        of the terms of :meth:`reward_terms`.
+        """
+        terms = self.reward_terms(achieved_goal, desired_goal, info)
+        return terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
+
+    def reward_terms(
+        self,
+        achieved_goal: NDArray[np.float64],
+        desired_goal: NDArray[np.float64],
+        info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
+    ) -> dict[str, Any]:
+        """The reward's terms (see the class docstring); scalars for a single goal."""
+        achieved = np.asarray(achieved_goal, dtype=np.float64)
+        desired = np.asarray(desired_goal, dtype=np.float64)
+        cos = np.sum(achieved * desired, axis=-1)
+        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
+        distance = np.abs(np.arctan2(sin, cos))
+        if isinstance(info, Mapping):
+            dropped = np.asarray(bool(info.get("dropped", False)))
+        else:
+            dropped = np.array([bool(i.get("dropped", False)) for i in info])
+        terms = {
+            "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
+            "reward_success": SUCCESS_BONUS * (distance < GOAL_TOLERANCE),
+            "reward_drop": -DROP_PENALTY * dropped,
+        }
+        if achieved.ndim == 1:
+            return {key: float(value) for key, value in terms.items()}
+        return terms
+
+    # --- info: the true state, for evaluation ----------------------------------------------
+    def _get_info(
+        self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
+    ) -> dict[str, Any]:
+        sim = self.sim
+        pos, rot = sim.object_pose()
+        velocity = sim.object_velocity()
+        speed = float(np.linalg.norm(velocity[:3]))
+        spin = float(np.linalg.norm(velocity[3:]))
+        face = sim.resting_face()
+        on_hand = sim.object_touches_palm()
+        resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED
+        self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
+        at_rest = self._rest_steps * self.dt >= AT_REST_TIME
+        success = bool(at_rest and face == self.target_face and not unstable and not dropped)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, rot.ravel())
+        info: dict[str, Any] = {
+            "object_pos": np.nan_to_num(pos),
+            "object_quat": np.nan_to_num(quat),
+            "object_velocity": np.nan_to_num(velocity),
+            "resting_face": face,
+            "kinetic_energy": float(np.nan_to_num(self._kinetic_energy(velocity, rot))),
+            "palm_tilt": float(np.nan_to_num(self._palm_tilt())),
+            "contact_count": sim.hand_contact_count(),
+            "on_hand": on_hand,
+            "at_rest": bool(at_rest),
+            "dropped": bool(dropped),
+            "sim_unstable": bool(unstable),
+            "is_success": success,
+            "time": float(sim.data.time),
+        }
+        info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
+        return info
+
+    def _kinetic_energy(self, velocity: NDArray[np.float64], rot: NDArray[np.float64]) -> float:
+        """Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia."""
+        inertia = rot @ self._prism.inertia @ rot.T
+        v, w = velocity[:3], velocity[3:]
+        return 0.5 * (self._prism.mass * float(v @ v) + float(w @ inertia @ w))
+
+    def _palm_tilt(self) -> float:
+        """The palm's tilt: the angle of hand +z below the horizontal (the paper's theta)."""
+        _, rot = self.sim.palm_pose()
+        z = rot[:, 2]
+        return math.atan2(-z[2], math.hypot(z[0], z[1]))
+
+    # --- simulation health -----------------------------------------------------------------
+    def _divergence_count(self) -> int:
+        return int(sum(self.sim.data.warning[int(w)].number for w in _DIVERGENCE_WARNINGS))
+
+    def _diverged(self) -> bool:
+        count = self._divergence_count()
+        diverged = count > self._warnings_seen
+        self._warnings_seen = count
+        data = self.sim.data
+        return diverged or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+
+    # --- rendering -------------------------------------------------------------------------
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode == "rgb_array":
+            return self.sim.render(self.camera, self.width, self.height).copy()
+        if self.render_mode == "human":
+            if self._viewer is None:
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+            self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        self.sim.close()
+
+    # --- pickling: the arguments and the full state ----------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        state = EzPickle.__getstate__(self)
+        if self._last_obs is not None:
+            sim = self.sim
+            size = mujoco.mj_stateSize(sim.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+            physics = np.empty(size)
+            mujoco.mj_getState(sim.model, sim.data, physics, mujoco.mjtState.mjSTATE_INTEGRATION)
+            state["_episode"] = {
+                "physics": physics,
+                "object_model": self._snapshot_object_model(),
+                "prism": self._prism,
+                "noise": self.sensor.noise_std,
+                "rng": self.np_random.bit_generator.state,
+                "last_obs": self._copy_obs(self._last_obs),
+                "rest_steps": self._rest_steps,
+                "steps": self._steps,
+                "tilt_target": self._tilt_target,
+                "hold_ctrl": self._hold_ctrl.copy(),
+                "warnings_seen": self._warnings_seen,
+            }
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        episode = state.pop("_episode", None)
+        EzPickle.__setstate__(self, state)
+        if episode is None:
+            return
+        sim = self.sim
+        m, body, geoms = sim.model, sim.object_body, sim.object_geoms
+        for key, value in episode["object_model"].items():
+            if key == "geom_friction":
+                m.geom_friction[geoms] = value
+            else:
+                getattr(m, key)[body] = value
+        self._prism = episode["prism"]
+        sim.prism = self._prism
+        self.sensor.noise_std = episode["noise"]
+        mujoco.mj_setConst(m, sim.data)
+        mujoco.mj_setState(m, sim.data, episode["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(m, sim.data)
+        self._np_random = np.random.Generator(np.random.PCG64())
+        self._np_random.bit_generator.state = episode["rng"]
+        self._last_obs = episode["last_obs"]
+        self._rest_steps = episode["rest_steps"]
+        self._steps = episode["steps"]
+        self._tilt_target = episode["tilt_target"]
+        self._hold_ctrl = episode["hold_ctrl"]
+        self._warnings_seen = episode["warnings_seen"]
