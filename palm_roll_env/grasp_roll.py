@@ -58,7 +58,8 @@ class GraspRollEnv(RollEnv):
 
     ## Episode End
 
-    Termination: success as in PalmRoll-v0 (at rest on ``target_face``, touching the palm);
+    Termination: success as in PalmRoll-v0 (at rest on ``target_face``, touching the hand and
+    not the table);
     failure when the object touches the floor, is still touching the table after 10 s, or
     its centre of mass is more than 0.35 m from the palm centre (``info["dropped"]``); or when
     the simulation diverges (``info["sim_unstable"]``). Truncation: 2000 steps (20 s).

@@ -46,8 +46,9 @@ class PalmRollEnv(RollEnv):
     | 0   | palm tilt theta about hand x     | -1  | 1   | A_mount_tilt   | rad (target, rate-limited) |
 
     The commanded tilt moves toward the action's target by at most ``max_tilt_rate`` rad/s
-    (a step change would slam the palm and throw the object); every other actuator holds the
-    palm-up pose. ``env.unwrapped.tilt_action(theta)`` gives the action for a tilt in rad.
+    (a step change would slam the palm and throw the object), in both modes; every other
+    actuator holds the palm-up pose. ``env.unwrapped.tilt_action(theta)`` gives the action for
+    a tilt in rad, in either mode.
 
     ``"full"`` -- shape (26,): the position targets of every actuator, in this order:
 
@@ -117,7 +118,7 @@ class PalmRollEnv(RollEnv):
     Termination:
 
     1. success -- the object is at rest (centre-of-mass speed < 0.01 m/s and angular speed <
-       0.2 rad/s for 0.2 s) on ``target_face``, touching the palm (``info["is_success"]``);
+       0.2 rad/s for 0.2 s) on ``target_face``, touching the hand (palm or fingers) and not the table (``info["is_success"]``);
     2. failure -- the object is lost: it touches the table or the floor, or its centre of
        mass is more than 0.15 m from the palm centre (``info["dropped"]``);
     3. failure -- the simulation diverged (``info["sim_unstable"]``); the last healthy
@@ -129,7 +130,7 @@ class PalmRollEnv(RollEnv):
 
     True state for evaluation: ``object_pos``, ``object_quat`` (w, x, y, z), ``object_velocity``
     (linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
-    (rad), ``contact_count`` (object-hand contacts), ``on_hand``, ``at_rest``, ``dropped``,
+    (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (touching the hand, not the table), ``at_rest``, ``dropped``,
     ``sim_unstable``, ``is_success``, ``time`` (s), and the reward terms.
 
     ## Arguments

@@ -23,7 +23,8 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from palm_roll_env.catalogue import get_prism, prism_names
-from palm_roll_env.constants import ARM_JOINTS, CAMERAS, HAND_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, CAMERAS
+from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
@@ -216,7 +217,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
         n_act = len(self.sim.actuator_ids) if action_mode == "full" else 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
-        n_obs = 3 * self.vision_vertices + 2 * len(HAND_JOINTS) + len(ARM_JOINTS) + 7
+        #: Where each block sits in the observation vector.
+        self.observation_layout = ObservationLayout(self.vision_vertices)
+        n_obs = self.observation_layout.size
         self.observation_space = spaces.Dict(
             {
                 "observation": spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64),
@@ -225,6 +228,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             }
         )
         self._last_obs: dict[str, NDArray[np.float64]] | None = None
+        self._hold_ctrl = self.sim.home_ctrl.copy()
+        self._tilt_target = float(self._hold_ctrl[_TILT])
         self._rest_steps = 0
         self._steps = 0
         self._warnings_seen = 0
@@ -265,10 +270,18 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return self.sensor.noise_std
 
     def tilt_action(self, theta: float) -> NDArray[np.float32]:
-        """The tilt-mode action that commands the palm tilt ``theta`` (rad), clipped to range."""
+        """The action that commands the palm tilt ``theta`` (rad, clipped to the tilt range).
+
+        In ``"tilt"`` mode it is the one-number action; in ``"full"`` mode every other actuator
+        holds the episode's starting pose. It needs a reset first in ``"full"`` mode.
+        """
         i = _TILT
-        a = (theta - self._ctrl_mid[i]) / self._ctrl_half[i]
-        return np.array([np.clip(a, -1.0, 1.0)], dtype=np.float32)
+        a_tilt = np.clip((theta - self._ctrl_mid[i]) / self._ctrl_half[i], -1.0, 1.0)
+        if self.action_mode == "tilt":
+            return np.array([a_tilt], dtype=np.float32)
+        action = np.clip((self._hold_ctrl - self._ctrl_mid) / self._ctrl_half, -1.0, 1.0)
+        action[i] = a_tilt
+        return action.astype(np.float32)
 
     # --- randomisation ---------------------------------------------------------------------
     def _snapshot_object_model(self) -> dict[str, NDArray[np.float64]]:
@@ -357,15 +370,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return self._copy_obs(obs), reward, terminated, False, info
 
     def _apply_action(self, a: NDArray[np.float64]) -> None:
-        sim = self.sim
         if self.action_mode == "full":
-            sim.data.ctrl[sim.actuator_ids] = self._ctrl_mid + a * self._ctrl_half
-            return
-        command = self._ctrl_mid[_TILT] + a[0] * self._ctrl_half[_TILT]
-        step = float(np.clip(command - self._tilt_target, -self._tilt_step, self._tilt_step))
+            ctrl = self._ctrl_mid + a * self._ctrl_half
+        else:
+            ctrl = self._hold_ctrl.copy()
+            ctrl[_TILT] = self._ctrl_mid[_TILT] + a[0] * self._ctrl_half[_TILT]
+        # The tilt target moves toward the command at most max_tilt_rate: a step change of the
+        # tilt slams the palm and throws the object.
+        step = float(np.clip(ctrl[_TILT] - self._tilt_target, -self._tilt_step, self._tilt_step))
         self._tilt_target += step
-        sim.data.ctrl[sim.actuator_ids] = self._hold_ctrl
-        sim.data.ctrl[sim.actuator_ids[_TILT]] = self._tilt_target
+        ctrl[_TILT] = self._tilt_target
+        self.sim.data.ctrl[self.sim.actuator_ids] = ctrl
 
     # --- hooks for the tasks ---------------------------------------------------------------
     def _reset_task(self, variation: Variation) -> None:
@@ -458,7 +473,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         speed = float(np.linalg.norm(velocity[:3]))
         spin = float(np.linalg.norm(velocity[3:]))
         face = sim.resting_face()
-        on_hand = sim.object_touches_palm()
+        on_hand = sim.hand_contact_count() > 0 and not any(sim.object_touches_world())
         resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED
         self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
         at_rest = self._rest_steps * self.dt >= AT_REST_TIME
