@@ -100,7 +100,7 @@ class PalmRollEnv(RollEnv):
     delta the angle between the goals (rad, in [0, pi]):
 
     - ``reward_distance`` = -delta / pi: dense progress of the roll toward the target face;
-    - ``reward_success`` = 5 while delta < ``GOAL_TOLERANCE`` (0.35 rad);
+    - ``reward_success`` = 5 while delta < ``GOAL_TOLERANCE`` (0.35 rad) and the object is not lost;
     - ``reward_drop`` = -10 on the step the object is lost (``info["dropped"]``).
 
     The reward uses the observed (noisy) goal, as a learner would; success is judged on the

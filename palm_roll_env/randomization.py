@@ -62,7 +62,13 @@ class Randomization:
         _check_range("vision_noise_std", self.vision_noise_std, 0.0, 0.05)
         for name, high in (("com_offset", 0.02), ("drop_position", 0.03), ("drop_angle", 0.5)):
             value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and 0.0 <= value <= high):
+            if value is None:
+                continue
+            try:
+                bound = float(value)
+            except (TypeError, ValueError):
+                bound = math.nan
+            if not (math.isfinite(bound) and 0.0 <= bound <= high):
                 raise ValueError(
                     f"randomize[{name!r}]={value!r} is not allowed; give a bound in [0, {high}]"
                 )

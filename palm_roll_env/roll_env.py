@@ -61,6 +61,8 @@ _DIVERGENCE_WARNINGS = (
 )
 #: The mount tilt actuator's index among the env's actuators.
 _TILT = ARM_JOINTS.index("mount_tilt")
+_SLIDE_X = ARM_JOINTS.index("mount_x")
+_SLIDE_Z = ARM_JOINTS.index("mount_z")
 
 
 def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
@@ -112,6 +114,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         action_mode: str = "tilt",
         drop_spot: tuple[float, float] | None = None,
         max_tilt_rate: float = 3.0,
+        tilt_axis: float = 0.0,
         rough_faces: float = 0.0,
         end_tilt: float = 0.0,
         prior_mass: float | None = None,
@@ -135,6 +138,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             action_mode=action_mode,
             drop_spot=drop_spot,
             max_tilt_rate=max_tilt_rate,
+            tilt_axis=tilt_axis,
             rough_faces=rough_faces,
             end_tilt=end_tilt,
             prior_mass=prior_mass,
@@ -150,7 +154,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if friction is not None:
             changes["friction"] = _finite("friction", friction, strict=True)
         if com_offset is not None:
-            changes["com_offset"] = tuple(float(v) for v in com_offset)
+            try:
+                changes["com_offset"] = tuple(float(v) for v in com_offset)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"com_offset={com_offset!r} is not allowed; give three numbers (m) or None"
+                ) from None
         try:
             self._base_prism = base.with_changes(**changes) if changes else base
         except ValueError as error:
@@ -176,12 +185,21 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             )
         self.action_mode = action_mode
         spot = self.default_drop_spot if drop_spot is None else drop_spot
-        if len(spot) != 2 or not all(math.isfinite(float(v)) and abs(float(v)) < 0.1 for v in spot):
+        try:
+            spot = tuple(float(v) for v in spot)
+        except (TypeError, ValueError):
+            spot = ()
+        if len(spot) != 2 or not all(math.isfinite(v) and abs(v) < 0.1 for v in spot):
             raise ValueError(
                 f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) within 0.1 m"
             )
         self.drop_spot = (float(spot[0]), float(spot[1]))
         self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
+        self.tilt_axis = _finite("tilt_axis", tilt_axis, minimum=-0.1)
+        if self.tilt_axis > 0.15:
+            raise ValueError(
+                f"tilt_axis={tilt_axis!r} is not allowed; give a hand z in [-0.1, 0.15] m"
+            )
         self.shape_variation = ShapeVariation(rough_faces=rough_faces, end_tilt=end_tilt)
         self._prior_mass = (
             None if prior_mass is None else _finite("prior_mass", prior_mass, strict=True)
@@ -380,6 +398,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         step = float(np.clip(ctrl[_TILT] - self._tilt_target, -self._tilt_step, self._tilt_step))
         self._tilt_target += step
         ctrl[_TILT] = self._tilt_target
+        if self.action_mode == "tilt" and self.tilt_axis:
+            # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
+            # the palm centre): slide the mount so that line stays put in the world. From the
+            # palm-up pose, hand z = world x and a tilt t sends it to (cos t, 0, -sin t).
+            ctrl[_SLIDE_X] += self.tilt_axis * (1.0 - math.cos(self._tilt_target))
+            ctrl[_SLIDE_Z] += self.tilt_axis * math.sin(self._tilt_target)
         self.sim.data.ctrl[self.sim.actuator_ids] = ctrl
 
     # --- hooks for the tasks ---------------------------------------------------------------
@@ -456,7 +480,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             dropped = np.array([bool(i.get("dropped", False)) for i in info])
         terms = {
             "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS * (distance < GOAL_TOLERANCE),
+            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & ~dropped),
             "reward_drop": -DROP_PENALTY * dropped,
         }
         if achieved.ndim == 1:
@@ -553,6 +577,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 "prism": self._prism,
                 "noise": self.sensor.noise_std,
                 "rng": self.np_random.bit_generator.state,
+                "rng_seed": self._np_random_seed,
                 "last_obs": self._copy_obs(self._last_obs),
                 "rest_steps": self._rest_steps,
                 "steps": self._steps,
@@ -582,6 +607,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         mujoco.mj_forward(m, sim.data)
         self._np_random = np.random.Generator(np.random.PCG64())
         self._np_random.bit_generator.state = episode["rng"]
+        self._np_random_seed = episode["rng_seed"]
         self._last_obs = episode["last_obs"]
         self._rest_steps = episode["rest_steps"]
         self._steps = episode["steps"]

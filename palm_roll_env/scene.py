@@ -14,9 +14,10 @@ mount, the table, lights and cameras) and adds the object described by a
   softness are the ones used in every contact with the hand and the table (MuJoCo otherwise
   takes the larger friction of the two);
 * its contacts are stiffer than MuJoCo's default (``solref`` time constant 5 ms instead of
-  20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of 2.2
-  mm, and rests 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid impacts the paper's
-  energy model assumes.
+  20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of
+  2.2 mm, and rests on a face 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid
+  impacts of the paper's energy model. (An edge that carries the whole cube still sinks
+  0.5-1.8 mm; MuJoCo's contacts stay soft.)
 
 :class:`ShapeVariation` holds the paper's relaxed assumptions (Fig. 8): rough faces, made of
 small seeded bumps on the joining faces, and slightly non-parallel end faces.
@@ -101,6 +102,9 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
     variation = variation or ShapeVariation()
     spec = mujoco.MjSpec.from_file(str(asset_path(SCENE_XML)))
     body = spec.worldbody.add_body(name=OBJECT_BODY)
+    # Not a "simple" body: environments move its centre of mass (domain randomisation), and
+    # MuJoCo's constants must then stay recomputable (mj_setConst).
+    body.simple = 0
     body.add_freejoint(name=OBJECT_JOINT)
     body.mass = prism.mass
     body.ipos = prism.com

@@ -76,7 +76,8 @@ class HandSim:
         self.object_geoms = np.flatnonzero(m.geom_bodyid == self.object_body)
         self._is_object_geom = np.zeros(m.ngeom, dtype=bool)
         self._is_object_geom[self.object_geoms] = True
-        static = m.geom_bodyid == 0
+        # Geoms welded to the world (the floor, the table's body) are the environment.
+        static = m.body_weldid[m.geom_bodyid] == 0
         planes = m.geom_type == int(mujoco.mjtGeom.mjGEOM_PLANE)
         self._is_floor_geom = static & planes
         self._is_table_geom = static & ~planes
