@@ -26,7 +26,7 @@
         <joint type="hinge" damping="0.2" armature="0.001"/>
       </default>
       <default class="wrist">
-        <joint type="hinge" damping="3" armature="0.01"/>
+        <joint type="hinge" damping="6" armature="0.01"/>
       </default>
       <default class="mount_slide">
         <joint type="slide" damping="400" armature="0"/>
@@ -271,8 +271,8 @@
 
   <actuator>
     <!-- Hand: position servos, one per actuated joint (A_XFJ0 drives XFJ2; XFJ1 follows). -->
-    <position name="A_WRJ2" joint="WRJ2" kp="150" ctrlrange="-0.523599 0.174533" forcerange="-10 10"/>
-    <position name="A_WRJ1" joint="WRJ1" kp="150" ctrlrange="-0.698132 0.488692" forcerange="-10 10"/>
+    <position name="A_WRJ2" joint="WRJ2" kp="600" ctrlrange="-0.523599 0.174533" forcerange="-10 10"/>
+    <position name="A_WRJ1" joint="WRJ1" kp="600" ctrlrange="-0.698132 0.488692" forcerange="-10 10"/>
     <position name="A_FFJ4" joint="FFJ4" kp="5" ctrlrange="-0.349066 0.349066" forcerange="-1.0 1.0"/>
     <position name="A_FFJ3" joint="FFJ3" kp="10" ctrlrange="-0.261799 1.570796" forcerange="-2.0 2.0"/>
     <position name="A_FFJ0" joint="FFJ2" kp="7.5" ctrlrange="0.000000 1.570796" forcerange="-1.5 1.5"/>
