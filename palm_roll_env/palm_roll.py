@@ -149,7 +149,8 @@ class PalmRollEnv(RollEnv):
     | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
     | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
     | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m) |
-    | `max_tilt_rate`    | float                    | 3.0      | tilt-mode rate limit (rad/s) |
+    | `max_tilt_rate`    | float                    | 3.0      | rate limit of the tilt target, both modes (rad/s) |
+    | `tilt_axis`        | float                    | 0.0      | tilt mode: hand z (m) of the line along hand x the palm turns about (the mount slides keep it still); 0 is the mount's hinge through the palm centre |
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
     | `end_tilt`         | float                    | 0.0      | tilt of one end face (rad, Fig. 8a); the prior stays a prism |
     | `prior_mass`       | float or None            | None     | mass the prior claims (kg), to model a wrong mass |

@@ -1,0 +1,47 @@
+"""The benchmark of palm-roll-env: evaluation grids, result rows, success tables, Fig. 7.
+
+The command line is ``palm-roll-bench`` (:mod:`benchmarks.cli`); the pieces are:
+
+* :mod:`benchmarks.grid` -- cells (controller x environment keywords) x seeds, the presets and
+  the controller registry;
+* :mod:`benchmarks.evaluate` -- one episode to one result row, a grid to a results file;
+* :mod:`benchmarks.report` -- the markdown success-rate table;
+* :mod:`benchmarks.fig7` -- the paper's Fig. 7, palm tilt over time.
+"""
+
+from __future__ import annotations
+
+from benchmarks.evaluate import ROW_COLUMNS, EpisodeError, run_episode, run_grid
+from benchmarks.fig7 import fig7, run_fig7
+from benchmarks.grid import (
+    CONTROLLERS,
+    PRESETS,
+    Cell,
+    ControllerUnavailableError,
+    Grid,
+    make_controller,
+    preset_grid,
+    product_grid,
+    register_controller,
+)
+from benchmarks.report import load_rows, success_table
+
+__all__ = [
+    "CONTROLLERS",
+    "PRESETS",
+    "ROW_COLUMNS",
+    "Cell",
+    "ControllerUnavailableError",
+    "EpisodeError",
+    "Grid",
+    "fig7",
+    "load_rows",
+    "make_controller",
+    "preset_grid",
+    "product_grid",
+    "register_controller",
+    "run_episode",
+    "run_fig7",
+    "run_grid",
+    "success_table",
+]

@@ -1,0 +1,243 @@
+"""``palm-roll-bench``: evaluate controllers on a grid, report success rates, draw Fig. 7.
+
+::
+
+    palm-roll-bench evaluate --preset palm --seeds 10 --workers 8 --out results.jsonl
+    palm-roll-bench evaluate --controllers expert naive --prisms cube star --faces 1 2 \\
+        --masses 0.1 1.0 --seeds 5 --csv results.csv
+    palm-roll-bench report --results results.jsonl [--out table.md]
+    palm-roll-bench fig7 --out fig7.png
+
+(``python -m benchmarks.cli`` is the same.) A bad option or argument ends the command with one
+line on stderr and exit status 2; nothing is run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from benchmarks.evaluate import EpisodeError, run_grid
+from benchmarks.fig7 import fig7
+from benchmarks.grid import (
+    DEFAULT_ENV_ID,
+    PRESET_CONTROLLERS,
+    PRESETS,
+    ControllerUnavailableError,
+    Grid,
+    check_controller,
+    controller_names,
+    preset_grid,
+    product_grid,
+    seed_list,
+)
+from benchmarks.report import success_table, write_report
+
+__all__ = ["main"]
+
+PROG = "palm-roll-bench"
+
+
+class UsageError(Exception):
+    """A bad command line; its message is the one line printed."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but an error is raised (one line later), not printed with the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message} (see --help)")
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _build_parser() -> _Parser:
+    parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0] if __doc__ else None)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    ev = commands.add_parser("evaluate", help="run a grid of episodes, print the success table")
+    ev.add_argument("--preset", choices=sorted(PRESETS), help="a named grid (fixes the axes)")
+    ev.add_argument(
+        "--controllers",
+        nargs="+",
+        metavar="NAME",
+        help=f"controllers to run: {', '.join(controller_names())} (default: expert; a "
+        "preset's own list with --preset)",
+    )
+    ev.add_argument("--prisms", nargs="+", metavar="NAME", help="catalogue prisms (cube)")
+    ev.add_argument(
+        "--faces", nargs="+", type=_count, metavar="N", help="faces to roll from face 0 (2)"
+    )
+    ev.add_argument(
+        "--masses", nargs="+", type=_number, metavar="KG", help="object masses (the prism's)"
+    )
+    ev.add_argument(
+        "--frictions", nargs="+", type=_number, metavar="MU", help="friction (the prism's, 1.5)"
+    )
+    ev.add_argument(
+        "--noise", nargs="+", type=_number, metavar="M", help="vision noise std in m (0)"
+    )
+    ev.add_argument("--env-id", default=DEFAULT_ENV_ID, help=f"environment id ({DEFAULT_ENV_ID})")
+    ev.add_argument("--seeds", type=_count, default=5, metavar="N", help="seeds per cell (5)")
+    ev.add_argument(
+        "--first-seed", type=_non_negative_int, default=0, metavar="S", help="first seed (0)"
+    )
+    ev.add_argument(
+        "--max-steps", type=_count, metavar="N", help="episode step limit (the registered one)"
+    )
+    ev.add_argument("--workers", type=_count, default=1, metavar="N", help="processes (1)")
+    ev.add_argument(
+        "--out", type=Path, metavar="FILE", help="JSON-lines results (default results.jsonl)"
+    )
+    ev.add_argument("--csv", type=Path, metavar="FILE", help="CSV results as well")
+    ev.add_argument("--quiet", action="store_true", help="no progress line")
+
+    rep = commands.add_parser("report", help="markdown success table of a results file")
+    rep.add_argument("--results", type=Path, required=True, metavar="FILE", help=".jsonl or .csv")
+    rep.add_argument("--out", type=Path, metavar="FILE", help="write the table here, not stdout")
+
+    fig = commands.add_parser("fig7", help="the paper's Fig. 7 (palm tilt over time) as a PNG")
+    fig.add_argument("--out", type=Path, default=Path("fig7.png"), metavar="FILE")
+    fig.add_argument("--seed", type=_non_negative_int, default=0)
+    fig.add_argument("--max-steps", type=_count, metavar="N", help="episode step limit")
+    fig.add_argument(
+        "--controller", default="expert", metavar="NAME", help="the controller drawn (expert)"
+    )
+    return parser
+
+
+_AXES = ("prisms", "faces", "masses", "frictions", "noise")
+
+
+def _grid(args: argparse.Namespace) -> Grid:
+    seeds = seed_list(args.seeds, args.first_seed)
+    if args.preset is not None:
+        given = [f"--{axis}" for axis in _AXES if getattr(args, axis) is not None]
+        if args.env_id != DEFAULT_ENV_ID:
+            given.append("--env-id")
+        if given:
+            raise UsageError(
+                f"{PROG} evaluate: --preset {args.preset} fixes the grid; drop {', '.join(given)}"
+            )
+        controllers = args.controllers
+        if controllers is None:
+            controllers = [c for c in PRESET_CONTROLLERS[args.preset] if _available(c)]
+        else:
+            _check(controllers)
+        return preset_grid(args.preset, controllers, seeds, max_episode_steps=args.max_steps)
+    controllers = args.controllers or ["expert"]
+    _check(controllers)
+    return product_grid(
+        controllers,
+        prisms=args.prisms or ["cube"],
+        faces=args.faces or [2],
+        masses=args.masses or [None],
+        frictions=args.frictions or [None],
+        noise=args.noise or [0.0],
+        seeds=seeds,
+        env_id=args.env_id,
+        max_episode_steps=args.max_steps,
+    )
+
+
+def _check(controllers: Sequence[str]) -> None:
+    for name in controllers:
+        check_controller(name)
+
+
+def _available(name: str) -> bool:
+    """Whether a preset's controller can run here; if not, say so on stderr and skip it."""
+    try:
+        check_controller(name)
+    except ControllerUnavailableError as exc:
+        print(f"{PROG}: skipping {name}: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
+def _evaluate(args: argparse.Namespace) -> None:
+    grid = _grid(args)
+    out = args.out if args.out is not None or args.csv is not None else Path("results.jsonl")
+    rows = run_grid(
+        grid,
+        args.workers,
+        jsonl=out,
+        csv_path=args.csv,
+        progress=None if args.quiet else sys.stderr,
+    )
+    print(success_table(rows), end="")
+    written = [str(p) for p in (out, args.csv) if p is not None]
+    print(f"{len(rows)} episodes written to {' and '.join(written)}", file=sys.stderr)
+
+
+def _report(args: argparse.Namespace) -> None:
+    table = write_report(args.results, args.out)
+    if args.out is None:
+        print(table, end="")
+
+
+def _fig7(args: argparse.Namespace) -> None:
+    check_controller(args.controller)
+    traces = fig7(
+        args.out, seed=args.seed, max_episode_steps=args.max_steps, controller=args.controller
+    )
+    for trace in traces:
+        row = trace.row
+        print(
+            f"{trace.case.label}: {row['end_reason']} after {row['steps']} steps, "
+            f"final face {row['final_face']}, peak tilt {max(trace.tilt_deg):.1f} deg"
+        )
+    print(f"wrote {args.out}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; the exit status (0, or 2 on a bad option or argument)."""
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(argv)
+        {"evaluate": _evaluate, "report": _report, "fig7": _fig7}[args.command](args)
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except (EpisodeError, OSError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,504 @@
+"""The evaluation grid: cells (controller x environment configuration) crossed with seeds.
+
+A :class:`Cell` names a controller of :data:`CONTROLLERS`, a Gymnasium environment id and the
+keyword arguments given to ``gymnasium.make`` (``prism``, ``initial_face``, ``target_face``,
+``mass``, ``friction``, ``vision_noise_std``, ``com_offset``, ...). A :class:`Grid` is a tuple
+of cells and a tuple of seeds; every cell runs once per seed.
+
+Grids come from lists per axis (:func:`product_grid`, a cartesian product, as the command
+line builds them) or from a named preset (:data:`PRESETS`; ``"palm"`` is the paper's grid).
+
+Controllers are made by name from the environment they act in (:func:`make_controller`);
+:func:`register_controller` adds more (an RL baseline loaded from a file, say). Registration
+happens in the process that imports the registering module: evaluation workers are forked
+from it by default, so they see it too.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import itertools
+import math
+import numbers
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from palm_roll_env.catalogue import get_prism, prism_names
+from palm_roll_env.prism import PrismSpec
+
+__all__ = [
+    "CONTROLLERS",
+    "DEFAULT_ENV_ID",
+    "PALM_CASES",
+    "PALM_CONTROLLERS",
+    "PALM_MASSES",
+    "PRESETS",
+    "PRESET_CONTROLLERS",
+    "Cell",
+    "ControllerSpec",
+    "ControllerUnavailableError",
+    "Grid",
+    "Policy",
+    "calibrated_epsilon",
+    "check_controller",
+    "controller_names",
+    "make_controller",
+    "palm_grid",
+    "preset_grid",
+    "product_grid",
+    "register_controller",
+    "seed_list",
+]
+
+DEFAULT_ENV_ID = "PalmRoll-v0"
+
+
+# --- controllers ----------------------------------------------------------------------------
+class Policy(Protocol):
+    """What the evaluation needs of a controller: stable-baselines3's ``predict``, ``reset``."""
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]: ...
+
+    def reset(self) -> None: ...
+
+
+PolicyFactory = Callable[[gym.Env[Any, Any]], Policy]
+
+
+class ControllerUnavailableError(ValueError):
+    """A registered controller cannot be built here (a missing optional piece)."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A named controller: how to build it from an env, and whether it can be built here.
+
+    Args:
+        factory: ``factory(env) -> policy``.
+        description: One line for ``--help`` and reports.
+        check: Raises :class:`ControllerUnavailableError` when the controller cannot be built
+            in this installation; None when it always can.
+    """
+
+    factory: PolicyFactory
+    description: str
+    check: Callable[[], None] | None = None
+
+
+def _calibration_function() -> Callable[[PrismSpec], Any]:
+    """``controllers.epsilon_calibration.calibrate_epsilon``, imported when first needed."""
+    try:
+        module = importlib.import_module("controllers.epsilon_calibration")
+        return module.calibrate_epsilon  # type: ignore[no-any-return]
+    except (ImportError, AttributeError) as exc:
+        raise ControllerUnavailableError(
+            "controller 'expert-calibrated' needs "
+            "controllers.epsilon_calibration.calibrate_epsilon, which is not available "
+            f"({exc})"
+        ) from None
+
+
+#: Attributes of the calibration result that may hold the overall epsilon, tried in order.
+_EPSILON_ATTRIBUTES = ("epsilon", "overall", "overall_epsilon", "value", "mean")
+
+
+@functools.lru_cache(maxsize=64)
+def calibrated_epsilon(prism: PrismSpec) -> float:
+    """The simulator-calibrated epsilon of ``prism`` (cached per process and prism).
+
+    Calls ``controllers.epsilon_calibration.calibrate_epsilon(prism)`` and reads the overall
+    epsilon from the first of the attributes ``epsilon``, ``overall``, ``overall_epsilon``,
+    ``value``, ``mean`` that the result has (or takes the result itself if it is a number).
+
+    Raises:
+        ControllerUnavailableError: if the calibration module is not available.
+        ValueError: if the result holds no epsilon in [0, 1].
+    """
+    result = _calibration_function()(prism)
+    if isinstance(result, numbers.Real):
+        value: Any = result
+    else:
+        names = [name for name in _EPSILON_ATTRIBUTES if hasattr(result, name)]
+        if not names:
+            raise ValueError(
+                f"calibrate_epsilon returned {type(result).__name__} without any of the "
+                f"attributes {', '.join(_EPSILON_ATTRIBUTES)}"
+            )
+        value = getattr(result, names[0])
+    epsilon = float(value)
+    if not (math.isfinite(epsilon) and 0.0 <= epsilon <= 1.0):
+        raise ValueError(f"calibrated epsilon {epsilon!r} for {prism.name!r} is not in [0, 1]")
+    return epsilon
+
+
+def _expert(epsilon: str) -> PolicyFactory:
+    def factory(env: gym.Env[Any, Any]) -> Policy:
+        from controllers.palm_policies import PalmExpert
+
+        return PalmExpert(env, epsilon=epsilon)
+
+    return factory
+
+
+def _expert_calibrated(env: gym.Env[Any, Any]) -> Policy:
+    from controllers.palm_policies import PalmExpert
+
+    value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
+    return PalmExpert(env, epsilon="calibrated", epsilon_value=value)
+
+
+def _naive(env: gym.Env[Any, Any]) -> Policy:
+    from controllers.palm_policies import NaiveTilt
+
+    return NaiveTilt(env)
+
+
+def _check_calibration() -> None:
+    _calibration_function()
+
+
+#: name -> controller; extend with :func:`register_controller`.
+CONTROLLERS: dict[str, ControllerSpec] = {
+    "expert": ControllerSpec(_expert("impact"), "PalmExpert, impact-model epsilon (1/16 cube)"),
+    "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
+    "expert-calibrated": ControllerSpec(
+        _expert_calibrated, "PalmExpert, epsilon calibrated in the simulator", _check_calibration
+    ),
+    "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
+}
+
+
+def register_controller(
+    name: str,
+    factory: PolicyFactory,
+    description: str = "",
+    check: Callable[[], None] | None = None,
+    *,
+    replace: bool = False,
+) -> None:
+    """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"controller name must be a non-empty string, got {name!r}")
+    if name in CONTROLLERS and not replace:
+        raise ValueError(f"controller {name!r} is already registered (pass replace=True)")
+    CONTROLLERS[name] = ControllerSpec(factory, description, check)
+
+
+def controller_names() -> tuple[str, ...]:
+    """The registered controller names, in registration order."""
+    return tuple(CONTROLLERS)
+
+
+def _spec(name: str) -> ControllerSpec:
+    try:
+        return CONTROLLERS[name]
+    except KeyError:
+        raise ValueError(
+            f"controller {name!r} is unknown; choose from {', '.join(CONTROLLERS)}"
+        ) from None
+
+
+def check_controller(name: str) -> None:
+    """Raise ValueError if ``name`` is unknown, ControllerUnavailableError if not buildable."""
+    spec = _spec(name)
+    if spec.check is not None:
+        spec.check()
+
+
+def make_controller(name: str, env: gym.Env[Any, Any]) -> Policy:
+    """Build controller ``name`` for ``env``."""
+    return _spec(name).factory(env)
+
+
+# --- cells and grids ------------------------------------------------------------------------
+def _frozen(value: Any, name: str = "value") -> Any:
+    """A hashable form of a keyword value: sequences and arrays become tuples."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(v, name) for v in value)
+    if isinstance(value, Mapping):
+        raise ValueError(
+            f"{name} is a mapping; cells must be hashable: give a frozen value "
+            "(for randomize, palm_roll_env.Randomization(...))"
+        )
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One configuration to evaluate: a controller in an environment.
+
+    Args:
+        controller: A name of :data:`CONTROLLERS`.
+        env_id: The Gymnasium id (``PalmRoll-v0`` or ``GraspRoll-v0``).
+        env_kwargs: The ``gymnasium.make`` keyword arguments as sorted ``(name, value)``
+            pairs (hashable); build cells with :meth:`make` to get this form.
+        max_episode_steps: Override of the registered time limit; None keeps it.
+    """
+
+    controller: str
+    env_id: str = DEFAULT_ENV_ID
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
+    max_episode_steps: int | None = None
+
+    @classmethod
+    def make(
+        cls,
+        controller: str,
+        env_id: str = DEFAULT_ENV_ID,
+        *,
+        max_episode_steps: int | None = None,
+        **env_kwargs: Any,
+    ) -> Cell:
+        """A cell from plain keyword arguments (lists become tuples, keys are sorted)."""
+        _spec(controller)
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, numbers.Integral)
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps={max_episode_steps!r} must be an integer >= 1")
+        kwargs = tuple(sorted((k, _frozen(v, f"env keyword {k!r}")) for k, v in env_kwargs.items()))
+        return cls(
+            controller,
+            env_id,
+            kwargs,
+            None if max_episode_steps is None else int(max_episode_steps),
+        )
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """The ``gymnasium.make`` keyword arguments as a dict."""
+        return dict(self.env_kwargs)
+
+    def with_controller(self, controller: str) -> Cell:
+        """The same configuration with another controller."""
+        _spec(controller)
+        return Cell(controller, self.env_id, self.env_kwargs, self.max_episode_steps)
+
+    def prism_spec(self) -> PrismSpec:
+        """The prism of the cell (``"cube"`` when the cell does not name one)."""
+        prism = self.kwargs.get("prism", "cube")
+        return prism if isinstance(prism, PrismSpec) else get_prism(prism)
+
+    @property
+    def faces(self) -> int:
+        """Faces to roll: the target relative to the initial face, in rolling order."""
+        kwargs = self.kwargs
+        n = self.prism_spec().n_faces
+        return (int(kwargs.get("target_face", 2)) - int(kwargs.get("initial_face", 0))) % n
+
+
+def seed_list(seeds: int | Iterable[int], first: int = 0) -> tuple[int, ...]:
+    """``seeds`` seeds ``first, first + 1, ...`` from a count, or the given seeds checked."""
+    if isinstance(seeds, numbers.Integral) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise ValueError(f"seeds={seeds!r} must be a count >= 1")
+        if first < 0:
+            raise ValueError(f"first seed {first!r} must be >= 0")
+        return tuple(range(int(first), int(first) + int(seeds)))
+    out = tuple(seeds)  # type: ignore[arg-type]
+    for seed in out:
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+            raise ValueError(f"seed {seed!r} must be an integer >= 0")
+    if not out:
+        raise ValueError("give at least one seed")
+    return tuple(dict.fromkeys(int(s) for s in out))
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Cells crossed with seeds: ``len(grid)`` episodes, listed by :meth:`episodes`."""
+
+    cells: tuple[Cell, ...]
+    seeds: tuple[int, ...] = field(default=(0,))
+
+    def __post_init__(self) -> None:
+        if not self.cells:
+            raise ValueError("a grid needs at least one cell")
+        object.__setattr__(self, "cells", tuple(dict.fromkeys(self.cells)))
+        object.__setattr__(self, "seeds", seed_list(self.seeds))
+
+    def __len__(self) -> int:
+        return len(self.cells) * len(self.seeds)
+
+    def episodes(self) -> list[tuple[Cell, int]]:
+        """Every (cell, seed), cell-major."""
+        return [(cell, seed) for cell in self.cells for seed in self.seeds]
+
+    def controllers(self) -> tuple[str, ...]:
+        """The controllers of the grid, in order of first appearance."""
+        return tuple(dict.fromkeys(cell.controller for cell in self.cells))
+
+    def kwarg_names(self) -> tuple[str, ...]:
+        """Every env keyword any cell sets, in order of first appearance."""
+        names = (name for cell in self.cells for name, _ in cell.env_kwargs)
+        return tuple(dict.fromkeys(names))
+
+    def with_controllers(self, controllers: Sequence[str]) -> Grid:
+        """The grid's configurations, each run by every controller of ``controllers``."""
+        if not controllers:
+            raise ValueError("give at least one controller")
+        configs = dict.fromkeys(cell.with_controller(controllers[0]) for cell in self.cells)
+        cells = tuple(cell.with_controller(c) for cell in configs for c in controllers)
+        return Grid(cells, self.seeds)
+
+
+def _unique(name: str, values: Iterable[Any]) -> list[Any]:
+    out = list(dict.fromkeys(_frozen(v, name) for v in values))
+    if not out:
+        raise ValueError(f"{name} must list at least one value")
+    return out
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _positive_or_none(name: str, values: Iterable[float | None]) -> list[float | None]:
+    out = _unique(name, values)
+    for value in out:
+        if value is not None and not (_is_number(value) and value > 0):
+            raise ValueError(f"{name}: {value!r} is not allowed; give numbers > 0")
+    return [None if v is None else float(v) for v in out]
+
+
+def product_grid(
+    controllers: Sequence[str] = ("expert",),
+    prisms: Sequence[str] = ("cube",),
+    faces: Sequence[int] = (2,),
+    masses: Sequence[float | None] = (None,),
+    frictions: Sequence[float | None] = (None,),
+    noise: Sequence[float] = (0.0,),
+    com_offsets: Sequence[Sequence[float] | None] = (None,),
+    seeds: int | Iterable[int] = 1,
+    *,
+    env_id: str = DEFAULT_ENV_ID,
+    initial_face: int = 0,
+    max_episode_steps: int | None = None,
+) -> Grid:
+    """The cartesian product of the axes, as the command line builds it.
+
+    ``faces`` counts the faces to roll: the target face is ``(initial_face + faces) mod n``
+    for a prism of n faces, with ``1 <= faces < n``. A None mass, friction or COM offset keeps
+    the prism's own (the keyword is not passed). ``seeds`` is a count (0, 1, ...) or a list.
+    """
+    controllers = _unique("controllers", controllers)
+    for name in controllers:
+        _spec(name)
+    known = prism_names()
+    prisms = _unique("prisms", prisms)
+    for prism in prisms:
+        if prism not in known:
+            raise ValueError(f"prism {prism!r} is unknown; choose from {', '.join(known)}")
+    faces = _unique("faces", faces)
+    masses = _positive_or_none("masses", masses)
+    frictions = _positive_or_none("frictions", frictions)
+    noise = _unique("noise", noise)
+    for value in noise:
+        if not (_is_number(value) and value >= 0):
+            raise ValueError(f"noise: {value!r} is not allowed; give standard deviations >= 0 (m)")
+    offsets = _unique("com_offsets", com_offsets)
+    for offset in offsets:
+        if offset is not None and len(offset) != 3:
+            raise ValueError(f"com_offset {offset!r} must be 3 numbers (m) or None")
+    if isinstance(initial_face, bool) or not isinstance(initial_face, numbers.Integral):
+        raise ValueError(f"initial_face={initial_face!r} must be an integer")
+
+    cells = []
+    axes = itertools.product(prisms, faces, masses, frictions, noise, offsets, controllers)
+    for prism, n_roll, mass, friction, std, offset, controller in axes:
+        n = get_prism(prism).n_faces
+        if isinstance(n_roll, bool) or not isinstance(n_roll, numbers.Integral):
+            raise ValueError(f"faces: {n_roll!r} is not allowed; give integers")
+        if not 1 <= n_roll < n:
+            raise ValueError(f"faces: {n_roll} is not allowed for {prism!r}; give 1 to {n - 1}")
+        if not 0 <= initial_face < n:
+            raise ValueError(f"initial_face={initial_face} is not a face of {prism!r} (0-{n - 1})")
+        kwargs: dict[str, Any] = {
+            "prism": prism,
+            "initial_face": int(initial_face),
+            "target_face": (int(initial_face) + int(n_roll)) % n,
+            "vision_noise_std": float(std),
+        }
+        optional = {"mass": mass, "friction": friction, "com_offset": offset}
+        kwargs.update({k: v for k, v in optional.items() if v is not None})
+        cells.append(Cell.make(controller, env_id, max_episode_steps=max_episode_steps, **kwargs))
+    return Grid(tuple(cells), seed_list(seeds))
+
+
+#: The paper's palm cases (Section VII): (prism, faces to roll, friction).
+PALM_CASES: tuple[tuple[str, int, float], ...] = (
+    ("cube", 1, 1.5),
+    ("cube", 2, 1.5),
+    ("cube", 3, 1.5),
+    ("trapezoid", 2, 1.5),
+    ("star", 2, 1.5),
+    ("cube_offset_com", 2, 1.5),
+    ("cube", 2, 1.0),  # "smaller mu such as 1.0 ... rolling the cube twice"
+)
+#: The masses (kg) every palm case runs at ("mass ranging from 0.1kg to 1.0kg").
+PALM_MASSES: tuple[float, ...] = (0.1, 0.5, 1.0)
+PALM_CONTROLLERS: tuple[str, ...] = ("expert", "expert-paper", "expert-calibrated", "naive")
+
+
+def palm_grid(
+    controllers: Sequence[str] = PALM_CONTROLLERS,
+    seeds: int | Iterable[int] = 10,
+    *,
+    max_episode_steps: int | None = None,
+) -> Grid:
+    """The paper's palm grid: :data:`PALM_CASES` x :data:`PALM_MASSES`, no vision noise.
+
+    PalmRoll-v0 from face 0; 7 cases x 3 masses = 21 configurations per controller.
+    """
+    grids = [
+        product_grid(
+            controllers,
+            prisms=[prism],
+            faces=[n_roll],
+            masses=PALM_MASSES,
+            frictions=[friction],
+            noise=[0.0],
+            seeds=seeds,
+            max_episode_steps=max_episode_steps,
+        )
+        for prism, n_roll, friction in PALM_CASES
+    ]
+    cells = tuple(cell for grid in grids for cell in grid.cells)
+    return Grid(cells, grids[0].seeds)
+
+
+#: name -> grid builder ``(controllers, seeds, max_episode_steps=...) -> Grid``.
+PRESETS: dict[str, Callable[..., Grid]] = {"palm": palm_grid}
+PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {"palm": PALM_CONTROLLERS}
+
+
+def preset_grid(
+    name: str,
+    controllers: Sequence[str] | None = None,
+    seeds: int | Iterable[int] = 10,
+    *,
+    max_episode_steps: int | None = None,
+) -> Grid:
+    """The preset grid ``name``, with its own controllers unless ``controllers`` is given."""
+    try:
+        builder = PRESETS[name]
+    except KeyError:
+        raise ValueError(f"preset {name!r} is unknown; choose from {', '.join(PRESETS)}") from None
+    chosen = PRESET_CONTROLLERS.get(name, ("expert",)) if controllers is None else controllers
+    return builder(chosen, seeds, max_episode_steps=max_episode_steps)  # type: ignore[no-any-return]

@@ -1,0 +1,199 @@
+"""The success-rate table of a benchmark run, in markdown.
+
+One table row per configuration (prism, faces to roll, mass, friction, vision noise, and any
+other env keyword that varies in the results), one column per controller, side by side
+(registration order), then a row of totals; a cell reads ``successes/episodes (rate)``, and
+"-" in a configuration column means the keyword was not passed (the prism's own value).
+Rows come from :func:`benchmarks.evaluate.run_grid` or from its results file
+(:func:`load_rows`: JSON lines or CSV).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from benchmarks.grid import controller_names
+
+__all__ = ["load_rows", "success_table", "write_report"]
+
+#: Configuration columns always shown, with their headers.
+_SHOWN: tuple[tuple[str, str], ...] = (
+    ("prism", "prism"),
+    ("faces", "faces"),
+    ("mass", "mass (kg)"),
+    ("friction", "friction"),
+    ("vision_noise_std", "noise (m)"),
+)
+#: Columns that are outcomes or bookkeeping, never part of a configuration.
+_OUTCOMES = frozenset(
+    {
+        "controller",
+        "seed",
+        "success",
+        "steps",
+        "time_to_success",
+        "final_face",
+        "faces_rolled",
+        "overshoot",
+        "end_reason",
+        "wall_seconds",
+    }
+)
+_BOOLS = {"True": True, "False": False, "true": True, "false": False}
+
+
+def _csv_value(text: str) -> Any:
+    """A CSV field back to the value it was written from."""
+    if text == "":
+        return None
+    if text in _BOOLS:
+        return _BOOLS[text]
+    if text.startswith("["):
+        return json.loads(text)
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def load_rows(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The rows of a results file: ``.jsonl``/``.json`` (one object a line) or ``.csv``."""
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"results file {str(file)!r} does not exist")
+    suffix = file.suffix.lower()
+    with open(file, encoding="utf-8", newline="") as handle:
+        if suffix in (".jsonl", ".json", ".ndjson"):
+            rows = []
+            for number, line in enumerate(handle, 1):
+                if not line.strip():
+                    continue
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    raise ValueError(f"{file}:{number} is not a JSON line: {exc}") from None
+                if not isinstance(row, dict):
+                    raise ValueError(f"{file}:{number} is not a JSON object")
+                rows.append(row)
+        elif suffix == ".csv":
+            rows = [{k: _csv_value(v) for k, v in r.items()} for r in csv.DictReader(handle)]
+        else:
+            raise ValueError(f"results file {str(file)!r} must end in .jsonl or .csv")
+    for row in rows:
+        for column in ("controller", "success"):
+            if column not in row:
+                raise ValueError(f"results file {str(file)!r} has rows without {column!r}")
+    return rows
+
+
+def _key(value: Any) -> Any:
+    """A hashable, sortable form of a configuration value (None sorts first)."""
+    if isinstance(value, list):
+        value = tuple(value)
+    if value is None:
+        return (0, "")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (1, value)
+    return (2, str(value))
+
+
+def _text(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, (list, tuple)):
+        return "(" + ", ".join(_text(v) for v in value) + ")"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def success_table(rows: Iterable[Mapping[str, Any]]) -> str:
+    """The markdown success-rate table of ``rows``."""
+    rows = list(rows)
+    if not rows:
+        raise ValueError("no result rows to report")
+    columns = list(dict.fromkeys(k for row in rows for k in row if k not in _OUTCOMES))
+    shown = dict(_SHOWN)
+    label_columns = [c for c, _ in _SHOWN]
+    for column in columns:
+        if column not in shown and _splits(rows, label_columns, column):
+            label_columns.append(column)
+    config_columns = [c for c in columns if c not in label_columns] + label_columns
+    # Registered controllers in registration order, then any others by name.
+    present = {str(row["controller"]) for row in rows}
+    known = [name for name in controller_names() if name in present]
+    controllers = known + sorted(present - set(known))
+
+    tally: dict[tuple[Any, ...], dict[str, list[int]]] = {}
+    labels: dict[tuple[Any, ...], list[str]] = {}
+    for row in rows:
+        key = tuple(_key(row.get(c)) for c in config_columns)
+        counts = tally.setdefault(key, {}).setdefault(str(row["controller"]), [0, 0])
+        counts[0] += bool(row["success"])
+        counts[1] += 1
+        labels[key] = [_text(row.get(c)) for c in label_columns]
+    # Sort by the shown columns first, then by the rest of the configuration.
+    order = [config_columns.index(c) for c in label_columns]
+    keys = sorted(tally, key=lambda k: ([k[i] for i in order], k))
+
+    header = [shown.get(c, c) for c in label_columns] + controllers
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "|"
+        + "|".join("---" for _ in label_columns)
+        + "|"
+        + "|".join("--:" for _ in controllers)
+        + "|",
+    ]
+    totals = {c: [0, 0] for c in controllers}
+    for key in keys:
+        cells = []
+        for controller in controllers:
+            got = tally[key].get(controller)
+            if got is None:
+                cells.append("")
+                continue
+            totals[controller][0] += got[0]
+            totals[controller][1] += got[1]
+            cells.append(_rate(got))
+        lines.append("| " + " | ".join(labels[key] + cells) + " |")
+    lines.append(
+        "| "
+        + " | ".join(
+            ["**all**"] + [""] * (len(label_columns) - 1) + [_rate(totals[c]) for c in controllers]
+        )
+        + " |"
+    )
+    return "\n".join(lines) + "\n"
+
+
+def _splits(rows: Sequence[Mapping[str, Any]], by: Sequence[str], column: str) -> bool:
+    """Whether ``column`` takes two values among rows that agree on the columns ``by``."""
+    seen: dict[tuple[Any, ...], Any] = {}
+    for row in rows:
+        group = tuple(_key(row.get(c)) for c in by)
+        value = _key(row.get(column))
+        if seen.setdefault(group, value) != value:
+            return True
+    return False
+
+
+def _rate(counts: Sequence[int]) -> str:
+    successes, episodes = counts
+    return f"{successes}/{episodes} ({100.0 * successes / episodes:.0f}%)"
+
+
+def write_report(results: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> str:
+    """The table of a results file; also written to ``out`` when given."""
+    table = success_table(load_rows(results))
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(table, encoding="utf-8")
+    return table

@@ -1,0 +1,27 @@
+"""Controllers for palm-roll-env: the paper's palm controller and its baselines.
+
+They see only what an environment observes and the object's prior (``env.unwrapped.prior``);
+they never read the simulator's state.
+"""
+
+from __future__ import annotations
+
+from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
+from controllers.epsilon import PAPER_EPSILON, EpsilonModel, impact_epsilon
+from controllers.palm_policies import NaiveTilt, PalmExpert, TiltPolicy
+from controllers.palm_tilt import TiltDecision, TiltMargins, tilt_for_next_cycle
+
+__all__ = [
+    "PAPER_EPSILON",
+    "CycleEvent",
+    "CycleTracker",
+    "EpsilonModel",
+    "NaiveTilt",
+    "ObjectState",
+    "PalmExpert",
+    "TiltDecision",
+    "TiltMargins",
+    "TiltPolicy",
+    "impact_epsilon",
+    "tilt_for_next_cycle",
+]

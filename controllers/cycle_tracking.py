@@ -1,0 +1,169 @@
+"""Contact-cycle tracking from the vision estimate only (paper Section IV).
+
+A :class:`CycleTracker` turns each observation into an estimate of the object's state -- its
+pose by the rigid fit of the known corners (:func:`palm_roll_env.vision.estimate_pose`), its
+velocities by finite differences of consecutive estimated poses, its kinetic energy by eq. 5 --
+and follows the contact cycles:
+
+* the **pivot** is the hull vertex ``r1`` of the face the object rolls off (the vertex that
+  touches the palm furthest down the rolling direction, hand +z);
+* a **new cycle** starts when the centre of mass passes the apex, i.e. crosses the vertical
+  through the pivot, moving down the rolling direction; its landing edge is the next face and
+  its ``E0`` is the kinetic energy estimated at that moment;
+* the **resting face** is the face whose outward normal points most nearly into the palm.
+
+It never reads the simulator; it sees the observation vector and the prior.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from controllers.palm_tilt import kinetic_energy
+from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.prior import ObjectPrior
+from palm_roll_env.vision import estimate_pose
+
+__all__ = ["CycleEvent", "CycleTracker", "ObjectState"]
+
+#: The centre of mass must be this far (m) past the vertical through the pivot to count as
+#: past the apex (hysteresis against noise).
+APEX_MARGIN = 0.0005
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """The object's state estimated from one observation (world frame unless said)."""
+
+    origin: NDArray[np.float64]
+    com: NDArray[np.float64]
+    rot: NDArray[np.float64]
+    palm_rot: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    angular_velocity: NDArray[np.float64]
+    kinetic_energy: float
+    resting_face: int
+    palm_tilt: float
+
+
+@dataclass(frozen=True)
+class CycleEvent:
+    """A contact cycle that starts now.
+
+    Attributes:
+        landing_face: The face that will land (the cycle's edge e); for the first cycle the
+            face the object rests on.
+        first: True for the first cycle (both ends of e already on the palm, eq. 8).
+        energy: E0, the kinetic energy (J) estimated at the start of the cycle (eq. 5).
+    """
+
+    landing_face: int
+    first: bool
+    energy: float
+
+
+class CycleTracker:
+    """Follows the contact cycles of one episode from its observations.
+
+    Args:
+        prior: The object model (geometry, mass, inertia, tracked corners).
+        dt: Time (s) between observations.
+        velocity_window: Number of poses over which velocities are differenced (2: the
+            paper's finite difference of the current and previous poses).
+    """
+
+    def __init__(self, prior: ObjectPrior, dt: float, velocity_window: int = 2) -> None:
+        if velocity_window < 2:
+            raise ValueError(f"velocity_window={velocity_window!r} must be an integer >= 2")
+        self.prior = prior
+        self.dt = dt
+        self.layout = ObservationLayout(len(prior.tracked_corners))
+        self._window = velocity_window
+        prism = prior.prism
+        self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in prism.faces])
+        self._pivots = np.array([[0.0, f.r1[0], f.r1[1]] for f in prism.faces])
+        self._com = prism.com
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode."""
+        self._poses: deque[tuple[NDArray[np.float64], NDArray[np.float64]]] = deque(
+            maxlen=self._window
+        )
+        self.base_face: int | None = None
+        self.state: ObjectState | None = None
+        self.cycles = 0
+
+    def update(self, observation: NDArray[np.float64]) -> CycleEvent | None:
+        """Take one observation; return the cycle that starts with it, if one does."""
+        state = self._estimate(observation)
+        self.state = state
+        if self.base_face is None:
+            self.base_face = state.resting_face
+            self.cycles = 1
+            return CycleEvent(landing_face=self.base_face, first=True, energy=state.kinetic_energy)
+        if self._past_apex(state, self.base_face):
+            n = len(self._normals)
+            self.base_face = (self.base_face + 1) % n
+            self.cycles += 1
+            return CycleEvent(landing_face=self.base_face, first=False, energy=state.kinetic_energy)
+        return None
+
+    def restart(self) -> CycleEvent:
+        """A first cycle from the face the object rests on now (after it stopped short)."""
+        if self.state is None:
+            raise RuntimeError("restart() needs an update() first")
+        self.base_face = self.state.resting_face
+        self.cycles += 1
+        return CycleEvent(landing_face=self.base_face, first=True, energy=self.state.kinetic_energy)
+
+    def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
+        layout = self.layout
+        origin, rot = estimate_pose(self.prior.tracked_corners, layout.vision(observation))
+        _, palm_rot = layout.palm_pose(observation)
+        com = origin + rot @ self._com
+        self._poses.append((com, rot))
+        first_com, first_rot = self._poses[0]
+        span = (len(self._poses) - 1) * self.dt
+        if span > 0:
+            velocity = (com - first_com) / span
+            omega = Rotation.from_matrix(rot @ first_rot.T).as_rotvec() / span
+        else:
+            velocity, omega = np.zeros(3), np.zeros(3)
+        # Eq. 5 for the planar roll: the spin about the hand x-axis, the moment about it.
+        spin = float(omega @ palm_rot[:, 0])
+        energy = kinetic_energy(self.prior.prism.mass, self.prior.inertia_x, velocity, spin)
+        down = (self._normals @ (palm_rot.T @ rot).T)[:, 1]
+        z = palm_rot[:, 2]
+        tilt = math.atan2(-z[2], math.hypot(z[0], z[1]))
+        return ObjectState(
+            origin=origin,
+            com=com,
+            rot=rot,
+            palm_rot=palm_rot,
+            velocity=velocity,
+            angular_velocity=omega,
+            kinetic_energy=float(energy),
+            resting_face=int(np.argmin(down)),
+            palm_tilt=tilt,
+        )
+
+    def _past_apex(self, state: ObjectState, face: int) -> bool:
+        """Whether the centre of mass is past the vertical through ``face``'s pivot ``r1``.
+
+        Past means further along the rolling direction (hand +z, projected on the horizontal)
+        than the pivot, by :data:`APEX_MARGIN`.
+        """
+        pivot = state.origin + state.rot @ self._pivots[face]
+        downhill = state.palm_rot[:, 2].copy()
+        downhill[2] = 0.0
+        norm = float(np.linalg.norm(downhill))
+        if norm < 1e-9:
+            return False
+        return float((state.com - pivot) @ downhill) / norm > APEX_MARGIN

@@ -1,0 +1,226 @@
+"""The palm-only policies of Section IV: the energy-based expert and the naive tilt baseline.
+
+Both follow stable-baselines3's policy contract,
+``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``,
+on single or batched (``VecEnv``) observations, so that
+``stable_baselines3.common.evaluation.evaluate_policy`` scores them as it scores PPO. They keep
+one :class:`~controllers.cycle_tracking.CycleTracker` per environment of the batch and forget it
+where ``episode_start`` is True.
+
+They are built from an environment (``PalmExpert(env)``) but read from it only the object's
+prior (``env.unwrapped.prior``), the control period, and how a palm tilt maps to an action
+(``env.unwrapped.tilt_action``); they act only through actions and see only observations.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.cycle_tracking import CycleEvent, CycleTracker
+from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
+from controllers.palm_tilt import TiltMargins, naive_tilt, tilt_for_next_cycle
+from palm_roll_env.constants import GRAVITY
+
+__all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
+
+#: The object counts as stopped (for restarting a roll that fell short) below this estimated
+#: speed (m/s), held for STALL_TIME (s).
+STALL_SPEED = 0.01
+STALL_TIME = 0.3
+
+
+class TiltPolicy:
+    """Base of the palm policies: one palm tilt per contact cycle, through the env's actions.
+
+    Args:
+        env: The environment (wrapped or not) the policy will act in.
+        velocity_window: Poses differenced for velocities (see CycleTracker).
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], velocity_window: int = 2) -> None:
+        base = env.unwrapped
+        self.prior = base.prior
+        self.prism = self.prior.prism
+        self.dt = float(base.dt)
+        self.mu = self.prism.friction
+        self.velocity_window = velocity_window
+        self.n_faces = self.prism.n_faces
+        self._orientations = np.array(
+            [self.prism.resting_orientation(f) for f in range(self.n_faces)]
+        )
+        # The action is affine in the tilt: a(theta) = a0 + theta * slope.
+        self._a0 = np.asarray(base.tilt_action(0.0), dtype=np.float64)
+        self._slope = np.asarray(base.tilt_action(0.1), dtype=np.float64) - self._a0
+        self._slope /= 0.1
+        self._memory: list[dict[str, Any] | None] = []
+
+    # --- the SB3 contract ------------------------------------------------------------------
+    def predict(
+        self,
+        observation: Mapping[str, NDArray[np.float64]],
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], None]:
+        """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
+        obs = np.asarray(observation["observation"], dtype=np.float64)
+        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
+        single = obs.ndim == 1
+        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
+        n = len(obs)
+        if len(self._memory) != n:
+            self._memory = [None] * n
+        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
+        actions = np.empty((n, len(self._a0)), dtype=np.float32)
+        for i in range(n):
+            if starts.reshape(-1)[i] or self._memory[i] is None:
+                self._memory[i] = self._new_memory(goals[i])
+            theta = self._tilt(self._memory[i], obs[i])
+            actions[i] = np.clip(self._a0 + theta * self._slope, -1.0, 1.0)
+        return (actions[0] if single else actions), None
+
+    def reset(self) -> None:
+        """Forget every episode (the next predict starts afresh)."""
+        self._memory = []
+
+    # --- per-episode memory ----------------------------------------------------------------
+    def _new_memory(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
+        angle = math.atan2(desired_goal[1], desired_goal[0])
+        gaps = np.abs(np.angle(np.exp(1j * (self._orientations - angle))))
+        return {
+            "tracker": CycleTracker(self.prior, self.dt, self.velocity_window),
+            "target": int(np.argmin(gaps)),
+            "theta": 0.0,
+            "stalled": 0.0,
+            "log": [],
+        }
+
+    def _tilt(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> float:
+        tracker: CycleTracker = memory["tracker"]
+        event = tracker.update(observation)
+        state = tracker.state
+        assert state is not None  # update() always sets it
+        target = memory["target"]
+        done = tracker.base_face == target
+        if event is None and not done:
+            speed = float(np.linalg.norm(state.velocity))
+            memory["stalled"] = memory["stalled"] + self.dt if speed < STALL_SPEED else 0.0
+            if memory["stalled"] >= STALL_TIME and state.resting_face != target:
+                memory["stalled"] = 0.0
+                event = tracker.restart()
+        if event is not None:
+            if event.first and event.landing_face == target:
+                memory["theta"] = 0.0  # already resting on the target
+            else:
+                memory["theta"] = self._cycle_tilt(event, target, state.palm_tilt)
+            memory["log"].append((state.kinetic_energy, event, memory["theta"]))
+        return memory["theta"]
+
+    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
+        """The palm tilt (rad) for the cycle that starts with ``event``."""
+        raise NotImplementedError
+
+
+class PalmExpert(TiltPolicy):
+    """The paper's palm controller (Section IV): the energy-based tilt of each contact cycle.
+
+    At the start of every contact cycle it solves eqs. 4-8 for the smallest tilt that carries
+    the object over the next apex, or, on the cycle that lands on the target face, for a tilt
+    that stops it there (E1 < 0); see :func:`controllers.palm_tilt.tilt_for_next_cycle`.
+
+    Args:
+        env: The environment.
+        epsilon: The impact coefficient of eq. 2: ``"impact"`` (the rigid-impact model of each
+            landing edge, 1/16 for a cube), ``"paper"`` (the paper's constant 0.5),
+            ``"calibrated"`` (with ``epsilon_value``) or a number in [0, 1].
+        epsilon_value: The calibrated value, for ``epsilon="calibrated"``.
+        margins: Margins of the tilt rule.
+        velocity_window: Poses differenced for velocities.
+        stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
+            ``"nearest"`` (default) the one nearest the palm's present tilt, so that the palm
+            has little to move before the object lands and the prediction holds at landing;
+            ``"flat"`` the one nearest a flat palm (the most braking, if the palm gets there
+            in time).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        epsilon: str | float = "impact",
+        epsilon_value: float | None = None,
+        margins: TiltMargins | None = None,
+        velocity_window: int = 2,
+        stop_at: str = "nearest",
+    ) -> None:
+        super().__init__(env, velocity_window)
+        self.margins = margins or TiltMargins()
+        if stop_at not in ("nearest", "flat"):
+            raise ValueError(f"stop_at={stop_at!r} is not allowed; choose 'nearest' or 'flat'")
+        self.stop_at = stop_at
+        prism = self.prism
+        if isinstance(epsilon, (int, float)) and not isinstance(epsilon, bool):
+            if not 0.0 <= float(epsilon) <= 1.0:
+                raise ValueError(f"epsilon={epsilon!r} is not allowed; give a number in [0, 1]")
+            self.epsilons = [float(epsilon)] * self.n_faces
+        elif epsilon == EpsilonModel.CALIBRATED.value:
+            if epsilon_value is None:
+                raise ValueError("epsilon='calibrated' needs epsilon_value (see calibrate_epsilon)")
+            self.epsilons = [float(epsilon_value)] * self.n_faces
+        elif epsilon == EpsilonModel.IMPACT.value:
+            x = prism.com_yz
+            self.epsilons = [
+                impact_epsilon(prism.mass, float(prism.inertia[0, 0]), f.r0, f.r1, x)
+                for f in prism.faces
+            ]
+        else:
+            self.epsilons = [resolve_epsilon(epsilon)] * self.n_faces
+        self.epsilon = epsilon
+
+    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
+        face = event.landing_face
+        last = not event.first and face == target
+        margins = self.margins
+        if last and self.stop_at == "nearest":
+            rest = min(max(tilt_now, margins.theta_min), margins.theta_max)
+            margins = replace(margins, rest_tilt=rest)
+        decision = tilt_for_next_cycle(
+            self.prism.cycle_geometry(face),
+            max(event.energy, 0.0),
+            self.epsilons[face],
+            self.prism.mass,
+            GRAVITY,
+            self.mu,
+            first_cycle=event.first,
+            last_cycle=last,
+            margins=margins,
+        )
+        return decision.theta
+
+
+class NaiveTilt(TiltPolicy):
+    """Section IV's naive baseline: each cycle, a tilt just above 90 deg - phi1.
+
+    The object tips over every apex and keeps accelerating; once it lands on the target face
+    the palm is laid flat to stop it.
+
+    Args:
+        env: The environment.
+        margin: Radians above the tip-over tilt ``pi/2 - phi1``.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], margin: float = 0.05) -> None:
+        super().__init__(env)
+        self.margin = margin
+
+    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
+        if not event.first and event.landing_face == target:
+            return 0.0
+        phi1 = self.prism.cycle_geometry(event.landing_face).phi1
+        return naive_tilt(phi1, self.margin, mu=self.mu)
