@@ -97,49 +97,29 @@ class ControllerSpec:
 
 
 def _calibration_function() -> Callable[[PrismSpec], Any]:
-    """``controllers.epsilon_calibration.calibrate_epsilon``, imported when first needed."""
+    """``controllers.epsilon_loop.calibrate_epsilon_in_loop``, imported when first needed."""
     try:
-        module = importlib.import_module("controllers.epsilon_calibration")
-        return module.calibrate_epsilon  # type: ignore[no-any-return]
+        module = importlib.import_module("controllers.epsilon_loop")
+        return module.calibrate_epsilon_in_loop  # type: ignore[no-any-return]
     except (ImportError, AttributeError) as exc:
         raise ControllerUnavailableError(
-            "controller 'expert-calibrated' needs "
-            "controllers.epsilon_calibration.calibrate_epsilon, which is not available "
+            "controller 'expert' needs "
+            "controllers.epsilon_loop.calibrate_epsilon_in_loop, which is not available "
             f"({exc})"
         ) from None
 
 
-#: Attributes of the calibration result that may hold the overall epsilon, tried in order.
-_EPSILON_ATTRIBUTES = ("epsilon", "overall", "overall_epsilon", "value", "mean")
-
-
 @functools.lru_cache(maxsize=64)
-def calibrated_epsilon(prism: PrismSpec) -> float:
-    """The simulator-calibrated epsilon of ``prism`` (cached per process and prism).
+def calibrated_epsilon(prism: PrismSpec) -> tuple[float, ...]:
+    """The simulator-calibrated epsilon of each landing face of ``prism`` (cached per process).
 
-    Calls ``controllers.epsilon_calibration.calibrate_epsilon(prism)`` and reads the overall
-    epsilon from the first of the attributes ``epsilon``, ``overall``, ``overall_epsilon``,
-    ``value``, ``mean`` that the result has (or takes the result itself if it is a number).
+    Calls ``controllers.epsilon_loop.calibrate_epsilon_in_loop(prism)`` (the epsilon that makes
+    eqs. 1-3 predict the expert's own apexes), which keeps its own cache on disk.
 
     Raises:
         ControllerUnavailableError: if the calibration module is not available.
-        ValueError: if the result holds no epsilon in [0, 1].
     """
-    result = _calibration_function()(prism)
-    if isinstance(result, numbers.Real):
-        value: Any = result
-    else:
-        names = [name for name in _EPSILON_ATTRIBUTES if hasattr(result, name)]
-        if not names:
-            raise ValueError(
-                f"calibrate_epsilon returned {type(result).__name__} without any of the "
-                f"attributes {', '.join(_EPSILON_ATTRIBUTES)}"
-            )
-        value = getattr(result, names[0])
-    epsilon = float(value)
-    if not (math.isfinite(epsilon) and 0.0 <= epsilon <= 1.0):
-        raise ValueError(f"calibrated epsilon {epsilon!r} for {prism.name!r} is not in [0, 1]")
-    return epsilon
+    return tuple(_calibration_function()(prism).per_face)
 
 
 def _expert(epsilon: str) -> PolicyFactory:
@@ -170,11 +150,15 @@ def _check_calibration() -> None:
 
 #: name -> controller; extend with :func:`register_controller`.
 CONTROLLERS: dict[str, ControllerSpec] = {
-    "expert": ControllerSpec(_expert("impact"), "PalmExpert, impact-model epsilon (1/16 cube)"),
-    "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
-    "expert-calibrated": ControllerSpec(
-        _expert_calibrated, "PalmExpert, epsilon calibrated in the simulator", _check_calibration
+    "expert": ControllerSpec(
+        _expert_calibrated,
+        "PalmExpert, epsilon calibrated in its own closed loop (the default)",
+        _check_calibration,
     ),
+    "expert-impact": ControllerSpec(
+        _expert("impact"), "PalmExpert, rigid-impact epsilon (1/16 for a cube)"
+    ),
+    "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
     "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
 }
 
@@ -442,18 +426,21 @@ def product_grid(
 
 
 #: The paper's palm cases (Section VII): (prism, faces to roll, friction).
-PALM_CASES: tuple[tuple[str, int, float], ...] = (
-    ("cube", 1, 1.5),
-    ("cube", 2, 1.5),
-    ("cube", 3, 1.5),
-    ("trapezoid", 2, 1.5),
-    ("star", 2, 1.5),
-    ("cube_offset_com", 2, 1.5),
-    ("cube", 2, 1.0),  # "smaller mu such as 1.0 ... rolling the cube twice"
+#: (prism, faces to roll, friction, initial face). The trapezoid starts on a leg (face 1): on
+#: its wide base (face 0) it would tip over only at 57.3 deg, beyond the friction bound
+#: atan(1.5) = 56.3 deg, so no palm tilt can start it rolling from there.
+PALM_CASES: tuple[tuple[str, int, float, int], ...] = (
+    ("cube", 1, 1.5, 0),
+    ("cube", 2, 1.5, 0),
+    ("cube", 3, 1.5, 0),
+    ("trapezoid", 2, 1.5, 1),
+    ("star", 2, 1.5, 0),
+    ("cube_offset_com", 2, 1.5, 0),
+    ("cube", 2, 1.0, 0),  # "smaller mu such as 1.0 ... rolling the cube twice"
 )
 #: The masses (kg) every palm case runs at ("mass ranging from 0.1kg to 1.0kg").
 PALM_MASSES: tuple[float, ...] = (0.1, 0.5, 1.0)
-PALM_CONTROLLERS: tuple[str, ...] = ("expert", "expert-paper", "expert-calibrated", "naive")
+PALM_CONTROLLERS: tuple[str, ...] = ("expert", "expert-impact", "expert-paper", "naive")
 
 
 def palm_grid(
@@ -464,7 +451,8 @@ def palm_grid(
 ) -> Grid:
     """The paper's palm grid: :data:`PALM_CASES` x :data:`PALM_MASSES`, no vision noise.
 
-    PalmRoll-v0 from face 0; 7 cases x 3 masses = 21 configurations per controller.
+    PalmRoll-v0 from each case's initial face; 7 cases x 3 masses = 21 configurations per
+    controller.
     """
     grids = [
         product_grid(
@@ -475,9 +463,10 @@ def palm_grid(
             frictions=[friction],
             noise=[0.0],
             seeds=seeds,
+            initial_face=initial,
             max_episode_steps=max_episode_steps,
         )
-        for prism, n_roll, friction in PALM_CASES
+        for prism, n_roll, friction, initial in PALM_CASES
     ]
     cells = tuple(cell for grid in grids for cell in grid.cells)
     return Grid(cells, grids[0].seeds)

@@ -15,7 +15,7 @@ prior (``env.unwrapped.prior``), the control period, and how a palm tilt maps to
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -90,6 +90,12 @@ class TiltPolicy:
         """Forget every episode (the next predict starts afresh)."""
         self._memory = []
 
+    def episode_log(self, index: int = 0) -> list[tuple[float, CycleEvent, float]]:
+        """The cycles of environment ``index``'s episode: (estimated energy, event, tilt)."""
+        if index >= len(self._memory) or self._memory[index] is None:
+            return []
+        return list(self._memory[index]["log"])
+
     # --- per-episode memory ----------------------------------------------------------------
     def _new_memory(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
         angle = math.atan2(desired_goal[1], desired_goal[0])
@@ -137,27 +143,29 @@ class PalmExpert(TiltPolicy):
 
     Args:
         env: The environment.
-        epsilon: The impact coefficient of eq. 2: ``"impact"`` (the rigid-impact model of each
-            landing edge, 1/16 for a cube), ``"paper"`` (the paper's constant 0.5),
-            ``"calibrated"`` (with ``epsilon_value``) or a number in [0, 1].
-        epsilon_value: The calibrated value, for ``epsilon="calibrated"``.
+        epsilon: The impact coefficient of eq. 2: ``"calibrated"`` (default: measured in this
+            expert's own closed loop, :func:`controllers.epsilon_loop.calibrate_epsilon_in_loop`,
+            a few seconds the first time for an object, then cached), ``"impact"`` (the
+            rigid-impact model of each landing edge, 1/16 for a cube), ``"paper"`` (the
+            paper's constant 0.5) or a number in [0, 1].
+        epsilon_value: For ``epsilon="calibrated"``, the value to use instead of calibrating:
+            one number, or one per landing face.
         margins: Margins of the tilt rule.
         velocity_window: Poses differenced for velocities.
         stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
-            ``"nearest"`` (default) the one nearest the palm's present tilt, so that the palm
-            has little to move before the object lands and the prediction holds at landing;
-            ``"flat"`` the one nearest a flat palm (the most braking, if the palm gets there
-            in time).
+            ``"flat"`` (default) the one nearest a flat palm, the most braking;
+            ``"nearest"`` the one nearest the palm's present tilt, so that the palm has little
+            to move before the object lands.
     """
 
     def __init__(
         self,
         env: gym.Env[Any, Any],
-        epsilon: str | float = "impact",
-        epsilon_value: float | None = None,
+        epsilon: str | float = "calibrated",
+        epsilon_value: float | Sequence[float] | None = None,
         margins: TiltMargins | None = None,
         velocity_window: int = 2,
-        stop_at: str = "nearest",
+        stop_at: str = "flat",
     ) -> None:
         super().__init__(env, velocity_window)
         self.margins = margins or TiltMargins()
@@ -171,8 +179,18 @@ class PalmExpert(TiltPolicy):
             self.epsilons = [float(epsilon)] * self.n_faces
         elif epsilon == EpsilonModel.CALIBRATED.value:
             if epsilon_value is None:
-                raise ValueError("epsilon='calibrated' needs epsilon_value (see calibrate_epsilon)")
-            self.epsilons = [float(epsilon_value)] * self.n_faces
+                from controllers.epsilon_loop import calibrate_epsilon_in_loop
+
+                epsilon_value = calibrate_epsilon_in_loop(prism).per_face
+            values = np.atleast_1d(np.asarray(epsilon_value, dtype=float))
+            if values.size == 1:
+                values = np.full(self.n_faces, float(values[0]))
+            if values.shape != (self.n_faces,) or not np.all((values >= 0) & (values <= 1)):
+                raise ValueError(
+                    f"epsilon_value={epsilon_value!r} is not allowed; give one number in [0, 1] "
+                    f"or {self.n_faces}, one per face"
+                )
+            self.epsilons = [float(v) for v in values]
         elif epsilon == EpsilonModel.IMPACT.value:
             x = prism.com_yz
             self.epsilons = [

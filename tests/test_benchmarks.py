@@ -108,7 +108,7 @@ def test_calibrated_expert_says_clearly_when_calibration_is_missing(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     calibrated_epsilon.cache_clear()
-    monkeypatch.setitem(sys.modules, "controllers.epsilon_calibration", None)
+    monkeypatch.setitem(sys.modules, "controllers.epsilon_loop", None)
     try:
         with pytest.raises(ControllerUnavailableError, match="calibrate_epsilon"):
             calibrated_epsilon(get_prism("cube"))

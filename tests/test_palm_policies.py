@@ -1,0 +1,119 @@
+"""The palm policies: SB3's predict contract, vision-only tracking, and rolling a cube."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import palm_roll_env  # noqa: F401  (registers the environments)
+from controllers import NaiveTilt, PalmExpert
+from controllers.cycle_tracking import CycleTracker
+from controllers.epsilon import EpsilonCache
+from controllers.epsilon_loop import calibrate_epsilon_in_loop
+from palm_roll_env.catalogue import get_prism
+
+#: The closed-loop epsilon of the 0.5 kg cube is about 0.17; a fixed value keeps tests fast.
+CUBE_EPSILON = 0.17
+
+
+def _episode(env: gym.Env, policy: PalmExpert | NaiveTilt, seed: int) -> dict:
+    obs, info = env.reset(seed=seed)
+    start = True
+    while True:
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return info
+
+
+@pytest.mark.parametrize("mode", ["tilt", "full"])
+def test_the_expert_rolls_a_cube_one_face_in_either_action_mode(mode: str) -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=1, action_mode=mode)
+    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    info = _episode(env, policy, seed=0)
+    assert info["is_success"], info
+    log = policy.episode_log()
+    assert log[0][1].first and log[0][1].landing_face == 0
+    assert [event.landing_face for _, event, _ in log[1:]] == [1]
+
+
+def test_the_expert_rolls_a_cube_two_faces_with_one_tilt_per_cycle() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
+    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    info = _episode(env, policy, seed=1)
+    assert info["is_success"]
+    tilts = [theta for _, _, theta in policy.episode_log()]
+    # First cycle: just past the cube's 45 degree tip-over; last cycle: palm laid flat.
+    assert np.degrees(tilts[0]) == pytest.approx(45.0 + np.degrees(0.05), abs=1e-6)
+    assert tilts[-1] == 0.0
+    assert 0.0 < tilts[1] < tilts[0]
+
+
+def test_predict_takes_batches_and_forgets_an_episode_at_episode_start() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", target_face=1)
+    policy = PalmExpert(env, epsilon="paper")
+    obs, _ = env.reset(seed=0)
+    batch = {key: np.stack([value, value]) for key, value in obs.items()}
+    actions, state = policy.predict(batch, episode_start=np.array([True, True]))
+    assert actions.shape == (2, 1) and actions.dtype == np.float32 and state is None
+    first = policy._memory[0]
+    policy.predict(batch, episode_start=np.array([False, True]))
+    assert policy._memory[0] is first and policy._memory[1] is not first
+    single, _ = policy.predict(obs, episode_start=np.array([True]))
+    assert single.shape == (1,)
+
+
+def test_evaluate_policy_scores_the_expert_as_it_scores_an_sb3_model() -> None:
+    kwargs = {"prism": "cube", "initial_face": 0, "target_face": 1}
+    venv = make_vec_env("PalmRoll-v0", n_envs=2, seed=0, env_kwargs=kwargs)
+    policy = PalmExpert(gym.make("PalmRoll-v0", **kwargs), epsilon="impact")
+    rewards, lengths = evaluate_policy(policy, venv, n_eval_episodes=2, return_episode_rewards=True)
+    assert len(rewards) == 2 and all(n < 500 for n in lengths)
+
+
+def test_the_naive_baseline_tips_every_cycle_just_past_ninety_minus_phi1() -> None:
+    env = gym.make("PalmRoll-v0", prism="star", initial_face=0, target_face=2)
+    policy = NaiveTilt(env, margin=0.05)
+    _episode(env, policy, seed=0)
+    tilts = [theta for _, event, theta in policy.episode_log() if event.landing_face != 2]
+    phi1 = get_prism("star").cycle_geometry(0).phi1
+    assert all(t == pytest.approx(np.pi / 2 - phi1 + 0.05) for t in tilts)
+
+
+def test_the_tracker_uses_the_observation_only() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", vision_vertices=4)
+    obs, _ = env.reset(seed=3)
+    tracker = CycleTracker(env.unwrapped.prior, env.unwrapped.dt)
+    event = tracker.update(obs["observation"].copy())
+    assert event is not None and event.first and event.landing_face == 0
+    state = tracker.state
+    com_true = env.unwrapped.sim.data.xipos[env.unwrapped.sim.object_body]
+    np.testing.assert_allclose(state.com, com_true, atol=1e-9)  # no noise: exact estimate
+    assert state.kinetic_energy == 0.0
+
+
+def test_bad_expert_arguments_raise_value_errors_naming_them() -> None:
+    env = gym.make("PalmRoll-v0")
+    with pytest.raises(ValueError, match="epsilon"):
+        PalmExpert(env, epsilon=1.5)
+    with pytest.raises(ValueError, match="epsilon_value"):
+        PalmExpert(env, epsilon="calibrated", epsilon_value=[0.1, 0.2])
+    with pytest.raises(ValueError, match="stop_at"):
+        PalmExpert(env, stop_at="never")
+    with pytest.raises(ValueError, match="model must be one of"):
+        PalmExpert(env, epsilon="bogus")
+
+
+def test_the_closed_loop_calibration_is_cached(tmp_path) -> None:
+    cache = EpsilonCache(tmp_path / "eps.json")
+    prism = get_prism("cube")
+    first = calibrate_epsilon_in_loop(prism, iterations=1, cache=cache)
+    assert not first.from_cache and len(first.per_face) == 4
+    assert all(0.0 < e < 1.0 for e in first.per_face)
+    assert sum(len(s) for s in first.samples) > 0
+    again = calibrate_epsilon_in_loop(prism, iterations=1, cache=cache)
+    assert again.from_cache and again.per_face == pytest.approx(first.per_face)
