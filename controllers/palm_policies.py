@@ -81,8 +81,8 @@ class TiltPolicy:
         actions = np.empty((n, len(self._a0)), dtype=np.float32)
         for i in range(n):
             if starts.reshape(-1)[i] or self._memory[i] is None:
-                self._memory[i] = self._new_memory(goals[i])
-            theta = self._tilt(self._memory[i], obs[i])
+                self._memory[i] = self.new_episode(goals[i])
+            theta = self.tilt(self._memory[i], obs[i])
             actions[i] = np.clip(self._a0 + theta * self._slope, -1.0, 1.0)
         return (actions[0] if single else actions), None
 
@@ -97,7 +97,8 @@ class TiltPolicy:
         return list(self._memory[index]["log"])
 
     # --- per-episode memory ----------------------------------------------------------------
-    def _new_memory(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
+    def new_episode(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
+        """The memory of a new episode whose goal is ``desired_goal`` (its target face)."""
         angle = math.atan2(desired_goal[1], desired_goal[0])
         gaps = np.abs(np.angle(np.exp(1j * (self._orientations - angle))))
         return {
@@ -108,7 +109,8 @@ class TiltPolicy:
             "log": [],
         }
 
-    def _tilt(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> float:
+    def tilt(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> float:
+        """The palm tilt (rad) for one observation vector, updating the episode's ``memory``."""
         tracker: CycleTracker = memory["tracker"]
         event = tracker.update(observation)
         state = tracker.state

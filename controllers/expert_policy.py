@@ -1,0 +1,284 @@
+"""The paper's whole controller as one scripted policy: grasp, turn, release, roll, correct.
+
+:class:`ExpertPolicy` is a state machine over the phases of Section V and IV:
+
+``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
+``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
+``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (hold the object
+with the contact forces of eqs. 9-12 until it is above the drop spot), ``release`` (open the
+fingers at once), ``settle`` and ``roll`` (the palm expert's tilt each contact cycle, with the
+finger corrections). On PalmRoll-v0 it starts at ``roll``.
+
+It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
+only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
+the action map ``tilt_action``), and acts only through the full-mode action.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.finger_corrections import (
+    correction_finger,
+    deviation_about_y,
+    overshoot_bend,
+)
+from controllers.grasp import GraspPlan, holding_torques, plan_grasp
+from controllers.hand_kinematics import HandKinematics
+from controllers.palm_policies import PalmExpert
+from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
+from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.vision import estimate_pose
+
+__all__ = ["ExpertPolicy"]
+
+FloatArray = NDArray[np.float64]
+
+_ARM = {j: i for i, j in enumerate(ARM_JOINTS)}
+#: Durations (s) of the scripted phases.
+PHASE_TIME = {
+    "yaw": 0.6,
+    "approach": 0.8,
+    "descend": 0.6,
+    "close": 0.5,
+    "lift": 0.8,
+    "turn": 1.6,
+    "transport": 0.4,
+    "release": 0.3,
+}
+#: Height (m) of the pre-grasp above the grasp pose, and of the lift.
+APPROACH_HEIGHT = 0.04
+LIFT_HEIGHT = 0.10
+#: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
+SETTLE_SPEED = 0.01
+SETTLE_TIME = 0.3
+
+
+def _smooth(s: float) -> float:
+    """Smooth 0..1 ramp (cubic)."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+class ExpertPolicy:
+    """Grasp, turn, drop and roll: the paper's expert over all phases.
+
+    Args:
+        env: The environment (GraspRoll-v0 or PalmRoll-v0, wrapped or not).
+        corrections: Whether the fingers correct overshoot and deviation while rolling.
+        epsilon: Impact coefficient model of the palm expert (see PalmExpert).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        corrections: bool = True,
+        epsilon: str | float = "calibrated",
+        grip_force: float = 12.0,
+    ) -> None:
+        base = env.unwrapped
+        self.prior = base.prior
+        self.prism = self.prior.prism
+        self.dt = float(base.dt)
+        self.corrections = corrections
+        self.layout = ObservationLayout(len(self.prior.tracked_corners))
+        self.kin = HandKinematics()
+        self.palm = PalmExpert(env, epsilon=epsilon)
+        self.grip_force = grip_force
+        self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
+        self._memory: list[dict[str, Any] | None] = []
+
+    # --- the SB3 contract ------------------------------------------------------------------
+    def predict(
+        self,
+        observation: Mapping[str, NDArray[np.float64]],
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], None]:
+        """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
+        obs = np.asarray(observation["observation"], dtype=np.float64)
+        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
+        single = obs.ndim == 1
+        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
+        n = len(obs)
+        if len(self._memory) != n:
+            self._memory = [None] * n
+        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
+        actions = np.empty((n, len(self.kin.ctrl_mid)), dtype=np.float32)
+        for i in range(n):
+            if starts.reshape(-1)[i] or self._memory[i] is None:
+                self._memory[i] = self._new_memory(obs[i], goals[i])
+            actions[i] = self._act(self._memory[i], obs[i])
+        return (actions[0] if single else actions), None
+
+    def reset(self) -> None:
+        """Forget every episode."""
+        self._memory = []
+
+    def phase(self, index: int = 0) -> str | None:
+        """The present phase of environment ``index``."""
+        if index >= len(self._memory) or self._memory[index] is None:
+            return None
+        return str(self._memory[index]["phase"])
+
+    # --- memory ----------------------------------------------------------------------------
+    def _new_memory(self, obs: FloatArray, goal: FloatArray) -> dict[str, Any]:
+        blocks = self.layout.blocks
+        arm = obs[blocks["arm_qpos"]].copy()
+        hand = obs[blocks["hand_qpos"]].copy()
+        joints = dict(zip(ARM_JOINTS, arm.tolist(), strict=True))
+        joints.update(zip(HAND_JOINTS, hand.tolist(), strict=True))
+        return {
+            # Palm-down at the start (mount roll near pi): GraspRoll; palm-up: PalmRoll.
+            "phase": "yaw" if abs(arm[_ARM["mount_roll"]]) > 0.5 * math.pi else "roll",
+            "t": 0.0,
+            "start_arm": arm,
+            "from": joints,
+            "plan": None,
+            "palm": self.palm.new_episode(goal),
+            "goal": goal.copy(),
+            "rest": 0.0,
+            "last_com": None,
+            "hold": joints,
+            "bend": 0.0,
+            "push": None,
+        }
+
+    def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return estimate_pose(self.prior.tracked_corners, self.layout.vision(obs))
+
+    def _next(self, memory: dict[str, Any], phase: str, joints: dict[str, float]) -> None:
+        memory["phase"] = phase
+        memory["t"] = 0.0
+        memory["from"] = dict(joints)
+
+    # --- the state machine -----------------------------------------------------------------
+    def _act(self, memory: dict[str, Any], obs: FloatArray) -> NDArray[np.float32]:
+        memory["t"] += self.dt
+        phase = memory["phase"]
+        t = memory["t"]
+        start = memory["from"]
+        target = dict(start)
+        if phase == "yaw":
+            target["mount_yaw"] = math.pi
+            s = _smooth(t / PHASE_TIME["yaw"])
+            target = _blend(start, target, s)
+            if t >= PHASE_TIME["yaw"]:
+                pos, rot = self._object_pose(obs)
+                arm = np.array([target[j] for j in ARM_JOINTS])
+                plan = plan_grasp(self.kin, self.prism, pos, rot, arm)
+                memory["plan"] = plan
+                self._next(memory, "approach", target)
+        elif phase in ("approach", "descend", "close"):
+            plan: GraspPlan = memory["plan"]
+            goal = dict(plan.open_joints) if phase != "close" else dict(plan.joints)
+            if phase == "approach":
+                goal["mount_z"] += APPROACH_HEIGHT
+            goal_full = {**start, **goal}
+            target = _blend(start, goal_full, _smooth(t / PHASE_TIME[phase]))
+            if t >= PHASE_TIME[phase]:
+                nxt = {"approach": "descend", "descend": "close", "close": "lift"}[phase]
+                self._next(memory, nxt, target)
+        elif phase == "lift":
+            goal = dict(start)
+            goal["mount_z"] += LIFT_HEIGHT
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["lift"]))
+            if t >= PHASE_TIME["lift"]:
+                self._next(memory, "turn", target)
+        elif phase == "turn":
+            goal = dict(start)
+            goal["mount_roll"] = 0.0
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["turn"]))
+            if t >= PHASE_TIME["turn"]:
+                self._next(memory, "transport", target)
+        elif phase == "transport":
+            if t >= PHASE_TIME["transport"]:
+                self._next(memory, "release", target)
+        elif phase == "release":
+            goal = dict(start)
+            for j in HAND_JOINTS:
+                if j not in ("WRJ1", "WRJ2"):
+                    goal[j] = 0.0
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
+            if t >= PHASE_TIME["release"]:
+                self._next(memory, "settle", target)
+        elif phase == "settle":
+            pos, _ = self._object_pose(obs)
+            last = memory["last_com"]
+            memory["last_com"] = pos
+            speed = 0.0 if last is None else float(np.linalg.norm(pos - last)) / self.dt
+            memory["rest"] = memory["rest"] + self.dt if speed < SETTLE_SPEED else 0.0
+            if memory["rest"] >= SETTLE_TIME or t > 3.0:
+                memory["palm"] = self.palm.new_episode(memory["goal"])
+                self._next(memory, "roll", target)
+        if phase in ("close", "lift", "turn", "transport"):
+            scale = _smooth(t / PHASE_TIME["close"]) if phase == "close" else 1.0
+            target = self._grip(memory, obs, target, scale)
+        if phase == "roll":
+            target = self._roll(memory, obs, start)
+        memory["hold"] = target
+        return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(target))
+
+    def _grip(
+        self, memory: dict[str, Any], obs: FloatArray, target: dict[str, float], scale: float
+    ) -> dict[str, float]:
+        """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp."""
+        blocks = self.layout.blocks
+        self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
+        pos, rot = self._object_pose(obs)
+        com = pos + rot @ self.prism.com
+        torques = holding_torques(
+            self.kin,
+            memory["plan"],
+            com,
+            com,
+            rot[:, 1],
+            rot[:, 1],
+            self.prism.mass,
+            self.prism.friction,
+            grip=self.grip_force * scale,
+        )
+        out = dict(target)
+        for j, tau in torques.items():
+            out[j] = out[j] + tau / self._kp[j]
+        return out
+
+    def _roll(self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]) -> dict:
+        palm = memory["palm"]
+        theta = self.palm.tilt(palm, obs)
+        target = dict(start)
+        target["mount_tilt"] = theta
+        if self.corrections:
+            tracker = palm["tracker"]
+            log = palm["log"]
+            if log:
+                energy, event, _ = log[-1]
+                last = not event.first and event.landing_face == palm["target"]
+                e_plus = energy * (1.0 - self.palm.epsilons[event.landing_face])
+                memory["bend"] = max(memory["bend"], overshoot_bend(e_plus, last))
+            for f in ("FF", "MF", "RF", "LF"):
+                target[f"{f}J3"] = start.get(f"{f}J3", 0.0) + memory["bend"]
+            state = tracker.state
+            if state is not None:
+                rot_in_hand = state.palm_rot.T @ state.rot
+                corners = (
+                    state.palm_rot.T
+                    @ (self.layout.vision(obs) - obs[self.layout.blocks["palm_pos"]]).T
+                ).T
+                choice = correction_finger(deviation_about_y(rot_in_hand), corners)
+                if choice is not None:
+                    finger, _ = choice
+                    target[f"{finger}J3"] = target[f"{finger}J3"] + math.radians(30.0)
+                    memory["push"] = finger
+        return target
+
+
+def _blend(a: dict[str, float], b: dict[str, float], s: float) -> dict[str, float]:
+    return {k: a[k] + s * (b.get(k, a[k]) - a[k]) for k in a}

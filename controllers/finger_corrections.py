@@ -1,0 +1,70 @@
+"""Finger corrections while the object rolls on the palm (paper Section V, Fig. 5).
+
+* Overshoot: on the last contact cycle, if the energy left after the landing ``E+`` is
+  positive, the four fingers bend by a small angle (10 deg) to catch the object
+  (:func:`overshoot_bend`).
+* Deviation about the hand y-axis: the object's joining edges should stay along hand x. When
+  they turn about the palm normal, a finger pushes one of the two extreme points of the object
+  along x so as to turn it back (:func:`deviation_about_y`, :func:`correction_finger`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "BEND_ANGLE",
+    "correction_finger",
+    "deviation_about_y",
+    "overshoot_bend",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: The bend of the four fingers against an overshoot (rad): the paper's 10 degrees.
+BEND_ANGLE = math.radians(10.0)
+#: Hand-frame x of the four fingers' knuckles (m): FF, MF, RF, LF.
+KNUCKLE_X = {"FF": 0.033, "MF": 0.011, "RF": -0.011, "LF": -0.033}
+
+
+def overshoot_bend(energy_after_landing: float, last_cycle: bool) -> float:
+    """The bend (rad) of the four fingers' J3 on the last cycle: 10 deg when ``E+ > 0``."""
+    return BEND_ANGLE if last_cycle and energy_after_landing > 0.0 else 0.0
+
+
+def deviation_about_y(rot_in_hand: FloatArray) -> float:
+    """Angle (rad) of the object's x axis (joining edges) from the hand x-axis about hand y.
+
+    Positive when the object's x has turned from hand +x toward hand -z.
+    """
+    ex = rot_in_hand[:, 0]
+    if ex[0] < 0.0:
+        ex = -ex
+    return math.atan2(-ex[2], ex[0])
+
+
+def correction_finger(
+    deviation: float, corners_in_hand: FloatArray, threshold: float = math.radians(5.0)
+) -> tuple[str, float] | None:
+    """The finger that turns the object back, and the hand x of the point it pushes.
+
+    A finger pushes toward hand -z (it bends forward from the fingertip end). Pushing a point at
+    hand x = px toward -z gives a torque about +y of sign ``-px``... so to undo a positive
+    deviation (object x turned toward -z, i.e. a rotation about +y) the push goes at the
+    extreme point of largest x when it lies on the fingertip side. The extreme point along x
+    on the required side is chosen and the finger whose knuckle is nearest to it pushes.
+    Returns None below ``threshold``.
+    """
+    if abs(deviation) < threshold:
+        return None
+    xs = corners_in_hand[:, 0]
+    zs = corners_in_hand[:, 2]
+    # The point must be on the fingertip side of the object (largest z among the extremes).
+    point = int(np.argmax(xs)) if deviation > 0.0 else int(np.argmin(xs))
+    px = float(xs[point])
+    del zs
+    finger = min(KNUCKLE_X, key=lambda f: abs(KNUCKLE_X[f] - px))
+    return finger, px

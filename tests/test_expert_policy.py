@@ -1,0 +1,88 @@
+"""ExpertPolicy: the predict contract, no access to the simulator, a grasp episode, the switch."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from controllers.expert_policy import ExpertPolicy
+
+
+class _NoSim:
+    """A proxy of the unwrapped env whose ``sim`` attribute raises."""
+
+    def __init__(self, base: Any) -> None:
+        object.__setattr__(self, "_base", base)
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "sim":
+            raise AssertionError("the controller read env.unwrapped.sim")
+        return getattr(object.__getattribute__(self, "_base"), name)
+
+
+class _Wrapped:
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        self.unwrapped = _NoSim(env.unwrapped)
+
+
+def _make(**kwargs: Any) -> gym.Env[Any, Any]:
+    return gym.make("palm_roll_env:GraspRoll-v0", prism="cube", **kwargs)
+
+
+def test_predict_contract_batched_and_no_sim() -> None:
+    env = _make()
+    policy = ExpertPolicy(_Wrapped(env), epsilon="impact")  # type: ignore[arg-type]
+    obs, _ = env.reset(seed=0)
+    batch = {k: np.stack([v, v]) for k, v in obs.items()}
+    actions, state = policy.predict(batch, episode_start=np.array([True, True]))
+    assert actions.shape == (2, 26) and actions.dtype == np.float32 and state is None
+    assert np.all(np.abs(actions) <= 1.0)
+    single, _ = policy.predict(obs, episode_start=np.array([True]))
+    assert single.shape == (26,)
+    for _ in range(5):
+        single, _ = policy.predict(obs)
+        obs, *_ = env.step(single)
+    env.close()
+
+
+def test_corrections_switch_changes_behaviour() -> None:
+    env = gym.make("palm_roll_env:PalmRoll-v0", prism="cube", action_mode="full")
+    on = ExpertPolicy(env, corrections=True, epsilon="impact")
+    off = ExpertPolicy(env, corrections=False, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    # An object turned about the palm normal: the correction finger bends, without it none.
+    k = len(env.unwrapped.prior.tracked_corners)
+    on.predict(obs, episode_start=np.array([True]))
+    off.predict(obs, episode_start=np.array([True]))
+    turned = {key: value.copy() for key, value in obs.items()}
+    corners = turned["observation"][: 3 * k].reshape(k, 3)
+    centre = corners.mean(axis=0)
+    angle = 0.3
+    rot = np.array(
+        [[np.cos(angle), -np.sin(angle), 0.0], [np.sin(angle), np.cos(angle), 0.0], [0, 0, 1.0]]
+    )
+    turned["observation"][: 3 * k] = ((corners - centre) @ rot.T + centre).ravel()
+    a_on, _ = on.predict(turned)
+    a_off, _ = off.predict(turned)
+    assert not np.allclose(a_on, a_off)
+    env.close()
+
+
+@pytest.mark.slow
+def test_grasp_roll_cube_succeeds() -> None:
+    env = _make()
+    policy = ExpertPolicy(_Wrapped(env), epsilon="impact")  # type: ignore[arg-type]
+    obs, _ = env.reset(seed=0)
+    start = True
+    info: dict[str, Any] = {}
+    for _ in range(2000):
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    assert info["is_success"]
+    env.close()
