@@ -37,6 +37,14 @@ FloatArray = NDArray[np.float64]
 #: Largest accepted tilt (rad) of the +x end face in :meth:`PrismSpec.mesh_of_piece`.
 MAX_END_TILT: float = 0.5
 #: Relative tolerance of the geometric predicates (collinearity, convexity, zero area), as a
+#: Bounds of a hand-sized object: MuJoCo cannot build or keep stable a prism far outside them
+#: (a 1e-136 kg mass has no positive inertia; friction 1e78 diverges).
+MIN_MASS: float = 1e-3
+MAX_MASS: float = 10.0
+MAX_FRICTION: float = 10.0
+#: Smallest and largest length and cross-section extent (m).
+MIN_SIZE: float = 1e-3
+MAX_SIZE: float = 0.5
 #: fraction of the polygon's size (length tolerances) or of its size squared (areas, crosses).
 _REL_TOL: float = 1e-9
 #: Two faces whose normals are this close (rad) in angle to -y tie for face 0.
@@ -244,18 +252,26 @@ class PrismSpec:
         object.__setattr__(
             self, "length", _as_float(self.length, "length", "a positive length in metres")
         )
-        if self.length <= 0.0:
-            raise ValueError(f"length={self.length!r} must be positive (metres)")
+        if not MIN_SIZE <= self.length <= MAX_SIZE:
+            raise ValueError(
+                f"length={self.length!r} is not allowed; give a length in [{MIN_SIZE}, "
+                f"{MAX_SIZE}] m (a hand-sized object)"
+            )
         object.__setattr__(self, "mass", _as_float(self.mass, "mass", "a positive mass in kg"))
-        if self.mass <= 0.0:
-            raise ValueError(f"mass={self.mass!r} must be positive (kg)")
+        if not MIN_MASS <= self.mass <= MAX_MASS:
+            raise ValueError(
+                f"mass={self.mass!r} is not allowed; give a mass in [{MIN_MASS}, {MAX_MASS}] kg"
+            )
         object.__setattr__(
             self,
             "friction",
             _as_float(self.friction, "friction", "a positive friction coefficient"),
         )
-        if self.friction <= 0.0:
-            raise ValueError(f"friction={self.friction!r} must be positive")
+        if not 0.0 < self.friction <= MAX_FRICTION:
+            raise ValueError(
+                f"friction={self.friction!r} is not allowed; give a coefficient in "
+                f"(0, {MAX_FRICTION}]"
+            )
         object.__setattr__(self, "com_offset", self._checked_com_offset(self.com_offset))
         if self.name is not None and not isinstance(self.name, str):
             raise ValueError(f"name={self.name!r} must be a string or None")
@@ -282,6 +298,10 @@ class PrismSpec:
         scale = float(np.max(np.ptp(pts, axis=0)))
         if scale <= 0.0:
             raise ValueError("vertices all coincide; give a polygon of non-zero area")
+        if not MIN_SIZE <= scale <= MAX_SIZE:
+            raise ValueError(
+                f"vertices span {scale!r} m; give a cross-section {MIN_SIZE}-{MAX_SIZE} m across"
+            )
         gaps = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1)
         repeated = np.flatnonzero(gaps <= _REL_TOL * scale)
         if repeated.size:
