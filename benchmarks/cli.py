@@ -7,6 +7,7 @@
         --masses 0.1 1.0 --seeds 5 --csv results.csv
     palm-roll-bench report --results results.jsonl [--out table.md]
     palm-roll-bench fig7 --out fig7.png
+    palm-roll-bench perf --out perf.json [--quick]
 
 (``python -m benchmarks.cli`` is the same.) A bad option or argument ends the command with one
 line on stderr and exit status 2; nothing is run.
@@ -131,6 +132,37 @@ def _build_parser() -> _Parser:
     fig.add_argument(
         "--controller", default="expert", metavar="NAME", help="the controller drawn (expert)"
     )
+    perf = commands.add_parser(
+        "perf", help="speed: physics vs env steps/s, vector envs, expert, grid (JSON)"
+    )
+    perf.add_argument("--out", type=Path, default=Path("perf.json"), metavar="FILE")
+    perf.add_argument("--quick", action="store_true", help="a tiny run (seconds), no figures")
+    perf.add_argument("--steps", type=_count, metavar="N", help="env steps per round (1500)")
+    perf.add_argument("--repeats", type=_count, metavar="N", help="interleaved rounds (7)")
+    perf.add_argument(
+        "--envs", nargs="+", metavar="ID", help="environments (PalmRoll-v0 GraspRoll-v0)"
+    )
+    perf.add_argument("--vector-steps", type=_count, metavar="N", help="vector env steps (600)")
+    perf.add_argument(
+        "--controller", metavar="NAME", help="the expert of the workload and the grid (expert)"
+    )
+    perf.add_argument(
+        "--expert-episodes", type=_count, metavar="N", help="episodes of predict timing (3)"
+    )
+    perf.add_argument("--force-calls", type=_count, metavar="N", help="force solves timed (200)")
+    perf.add_argument("--grid-seeds", type=_count, metavar="N", help="seeds per grid cell (8)")
+    perf.add_argument(
+        "--sections",
+        nargs="+",
+        choices=("envs", "vector", "expert", "force", "grid"),
+        help="what to measure (all)",
+    )
+    perf.add_argument(
+        "--clock",
+        choices=("cpu", "wall"),
+        help="clock of the one-process timings: this thread's CPU time (default) or wall time",
+    )
+    perf.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
 
@@ -218,12 +250,43 @@ def _fig7(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}")
 
 
+def _perf(args: argparse.Namespace) -> None:
+    from benchmarks.perf import PerfConfig, format_report, run_perf, write_json
+
+    changes = {
+        name: getattr(args, name)
+        for name in (
+            "steps",
+            "repeats",
+            "vector_steps",
+            "controller",
+            "expert_episodes",
+            "force_calls",
+            "grid_seeds",
+            "clock",
+        )
+        if getattr(args, name) is not None
+    }
+    if args.envs is not None:
+        changes["envs"] = tuple(args.envs)
+    if args.sections is not None:
+        changes["sections"] = tuple(args.sections)
+    if "controller" in changes:
+        check_controller(changes["controller"])
+    config = PerfConfig.quick(**changes) if args.quick else PerfConfig(**changes)
+    result = run_perf(config, progress=None if args.quiet else sys.stderr)
+    print(format_report(result), end="")
+    write_json(result, args.out)
+    print(f"wrote {args.out}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; the exit status (0, or 2 on a bad option or argument)."""
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)
-        {"evaluate": _evaluate, "report": _report, "fig7": _fig7}[args.command](args)
+        commands = {"evaluate": _evaluate, "report": _report, "fig7": _fig7, "perf": _perf}
+        commands[args.command](args)
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2

@@ -13,6 +13,12 @@ and follows the contact cycles:
 * the **resting face** is the face whose outward normal points most nearly into the palm.
 
 It never reads the simulator; it sees the observation vector and the prior.
+
+It runs once per control step, so its arithmetic is kept cheap without changing a bit of it:
+the rigid fit is :class:`palm_roll_env.vision.PoseEstimator` (what ``estimate_pose`` computes,
+with the model points centred once), and the rotation vector of the change of orientation is
+SciPy's ``Rotation.from_matrix(...).as_rotvec()`` written out operation for operation (SciPy
+itself takes over for a matrix that is not clearly a rotation).
 """
 
 from __future__ import annotations
@@ -28,9 +34,48 @@ from scipy.spatial.transform import Rotation
 from controllers.palm_tilt import kinetic_energy
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.prior import ObjectPrior
-from palm_roll_env.vision import estimate_pose
+from palm_roll_env.vision import PoseEstimator, matrix_to_quat
 
-__all__ = ["CycleEvent", "CycleTracker", "ObjectState"]
+__all__ = ["CycleEvent", "CycleTracker", "ObjectState", "rotation_vector"]
+
+
+def rotation_vector(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``Rotation.from_matrix(matrix).as_rotvec()``, bit for bit, for a 3x3 rotation matrix.
+
+    Matrices that are not clearly proper and orthogonal (where SciPy re-orthogonalises or
+    raises) go to SciPy.
+    """
+    m = matrix.tolist()
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    det = m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
+    det += m02 * (m10 * m21 - m11 * m20)
+    # SciPy keeps a matrix whose Gram matrix is the identity within 1e-12 (else it takes the
+    # SVD's nearest rotation); 1e-13 here leaves a margin for the order of the sums.
+    off = max(
+        abs(m00 * m10 + m01 * m11 + m02 * m12),
+        abs(m00 * m20 + m01 * m21 + m02 * m22),
+        abs(m10 * m20 + m11 * m21 + m12 * m22),
+    )
+    diag = max(
+        abs(m00 * m00 + m01 * m01 + m02 * m02 - 1.0),
+        abs(m10 * m10 + m11 * m11 + m12 * m12 - 1.0),
+        abs(m20 * m20 + m21 * m21 + m22 * m22 - 1.0),
+    )
+    if not (det > 0.5 and off <= 1e-13 and diag <= 1e-6):
+        return Rotation.from_matrix(matrix).as_rotvec()  # type: ignore[no-any-return]
+    x, y, z, w = matrix_to_quat(m)
+    if w < 0 or (w == 0 and (x < 0 or (x == 0 and (y < 0 or (y == 0 and z < 0))))):
+        x, y, z, w = -x, -y, -z, -w
+    angle = 2 * math.atan2(math.sqrt(x * x + y * y + z * z), w)
+    if angle <= 1e-3:  # SciPy's small-angle series
+        angle2 = angle * angle
+        scale = 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880
+    else:
+        scale = angle / math.sin(angle / 2)
+    return np.array([scale * x, scale * y, scale * z])
+
+
+_new_object = object.__new__
 
 #: The centre of mass must be this far (m) past the vertical through the pivot to count as
 #: past the apex (hysteresis against noise).
@@ -89,6 +134,7 @@ class CycleTracker:
         self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in prism.faces])
         self._pivots = np.array([[0.0, f.r1[0], f.r1[1]] for f in prism.faces])
         self._com = prism.com
+        self._pose = PoseEstimator(prior.tracked_corners)
         self.reset()
 
     def reset(self) -> None:
@@ -125,24 +171,26 @@ class CycleTracker:
 
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
         layout = self.layout
-        origin, rot = estimate_pose(self.prior.tracked_corners, layout.vision(observation))
-        _, palm_rot = layout.palm_pose(observation)
+        origin, rot = self._pose.pose(layout.vision(observation))
+        rows = layout.palm_rotation_rows(observation)
+        palm_rot = np.array(rows)
         com = origin + rot @ self._com
         self._poses.append((com, rot))
         first_com, first_rot = self._poses[0]
         span = (len(self._poses) - 1) * self.dt
         if span > 0:
             velocity = (com - first_com) / span
-            omega = Rotation.from_matrix(rot @ first_rot.T).as_rotvec() / span
+            omega = rotation_vector(rot @ first_rot.T) / span
         else:
             velocity, omega = np.zeros(3), np.zeros(3)
         # Eq. 5 for the planar roll: the spin about the hand x-axis, the moment about it.
         spin = float(omega @ palm_rot[:, 0])
         energy = kinetic_energy(self.prior.prism.mass, self.prior.inertia_x, velocity, spin)
         down = (self._normals @ (palm_rot.T @ rot).T)[:, 1]
-        z = palm_rot[:, 2]
-        tilt = math.atan2(-z[2], math.hypot(z[0], z[1]))
-        return ObjectState(
+        tilt = math.atan2(-rows[2][2], math.hypot(rows[0][2], rows[1][2]))  # hand +z
+        # ObjectState(...) without the frozen dataclass's per-field object.__setattr__.
+        state = _new_object(ObjectState)
+        state.__dict__.update(
             origin=origin,
             com=com,
             rot=rot,
@@ -153,6 +201,7 @@ class CycleTracker:
             resting_face=int(np.argmin(down)),
             palm_tilt=tilt,
         )
+        return state
 
     def _past_apex(self, state: ObjectState, face: int) -> bool:
         """Whether the centre of mass is past the vertical through ``face``'s pivot ``r1``.
@@ -161,9 +210,9 @@ class CycleTracker:
         than the pivot, by :data:`APEX_MARGIN`.
         """
         pivot = state.origin + state.rot @ self._pivots[face]
-        downhill = state.palm_rot[:, 2].copy()
-        downhill[2] = 0.0
-        norm = float(np.linalg.norm(downhill))
+        z0, z1, _ = state.palm_rot[:, 2].tolist()
+        downhill = np.array([z0, z1, 0.0])
+        norm = math.sqrt(downhill.dot(downhill))  # np.linalg.norm, bit for bit
         if norm < 1e-9:
             return False
         return float((state.com - pivot) @ downhill) / norm > APEX_MARGIN

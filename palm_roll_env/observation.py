@@ -15,6 +15,7 @@ block                  content                                               siz
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,11 @@ class ObservationLayout:
     @property
     def blocks(self) -> dict[str, slice]:
         """Each block's slice, in order."""
+        return dict(self._slices)
+
+    @cached_property
+    def _slices(self) -> dict[str, slice]:
+        """The blocks' slices, worked out once (the step path reads them every step)."""
         sizes = (
             ("vision", 3 * self.vision_vertices),
             ("hand_qpos", len(HAND_JOINTS)),
@@ -50,23 +56,24 @@ class ObservationLayout:
     @property
     def size(self) -> int:
         """Length of the observation vector."""
-        return self.blocks["palm_quat"].stop
+        return self._slices["palm_quat"].stop
 
     def vision(self, observation: NDArray[np.float64]) -> NDArray[np.float64]:
         """The (k, 3) corner positions of one observation vector."""
-        return observation[self.blocks["vision"]].reshape(self.vision_vertices, 3)
+        return observation[self._slices["vision"]].reshape(self.vision_vertices, 3)
 
     def palm_pose(
         self, observation: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """World position and 3x3 orientation of the hand frame."""
-        blocks = self.blocks
-        w, x, y, z = observation[blocks["palm_quat"]]
-        rot = np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-            ]
-        )
-        return observation[blocks["palm_pos"]].copy(), rot
+        rot = np.array(self.palm_rotation_rows(observation))
+        return observation[self._slices["palm_pos"]].copy(), rot
+
+    def palm_rotation_rows(self, observation: NDArray[np.float64]) -> list[list[float]]:
+        """The hand frame's 3x3 orientation (as :meth:`palm_pose` gives it), as rows of floats."""
+        w, x, y, z = observation[self._slices["palm_quat"]].tolist()
+        return [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]

@@ -29,8 +29,8 @@ from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
 from palm_roll_env.scene import ShapeVariation
-from palm_roll_env.sim import HandSim
-from palm_roll_env.vision import VisionSensor, estimate_pose
+from palm_roll_env.sim import HandSim, as_index
+from palm_roll_env.vision import PoseEstimator, VisionSensor
 
 __all__ = [
     "AT_REST_ANGULAR_SPEED",
@@ -59,6 +59,7 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
+_DIVERGENCE_INDEX = tuple(int(w) for w in _DIVERGENCE_WARNINGS)
 #: The mount tilt actuator's index among the env's actuators.
 _TILT = ARM_JOINTS.index("mount_tilt")
 _SLIDE_X = ARM_JOINTS.index("mount_x")
@@ -251,6 +252,53 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._rest_steps = 0
         self._steps = 0
         self._warnings_seen = 0
+        self._prepare_step_path()
+
+    def _prepare_step_path(self) -> None:
+        """Everything the step path reads, looked up once: views, indices, buffers, constants.
+
+        The step does no name lookups and builds the observation from these views with a few
+        vectorised NumPy calls; what it computes is exactly what the plain formulas give.
+        """
+        sim = self.sim
+        data = sim.data
+        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
+        self._warning_number = data.warning.number
+        self._qpos_zeros = np.zeros(sim.model.nq)
+        self._qvel_zeros = np.zeros(sim.model.nv)
+        self._hand_qpos = as_index(sim.hand_qpos)
+        self._hand_qvel = as_index(sim.hand_qvel)
+        self._arm_qpos = as_index(sim.arm_qpos)
+        self._actuators = as_index(sim.actuator_ids)
+        self._tilt_id = int(sim.actuator_ids[_TILT])
+        self._slide_x_id = int(sim.actuator_ids[_SLIDE_X])
+        self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
+        self._tilt_mid = float(self._ctrl_mid[_TILT])
+        self._tilt_half = float(self._ctrl_half[_TILT])
+        #: Flat 9-vectors of the palm's and the object's orientation (for mju_mat2Quat).
+        self._palm_xmat = data.site_xmat[sim.palm_site]
+        self._object_xmat = data.xmat[sim.object_body]
+        indices = (self._hand_qpos, self._hand_qvel, self._arm_qpos)
+        #: The joint blocks of the observation, as views when their indices are consecutive.
+        self._joint_views = (
+            (data.qpos[indices[0]], data.qvel[indices[1]], data.qpos[indices[2]])
+            if all(isinstance(i, slice) for i in indices)
+            else None
+        )
+        self._pose_estimator = PoseEstimator(self.sensor.model_points)
+        self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
+        self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
+        self._velocity = np.zeros(6)
+        #: Linear and angular parts of MuJoCo's (angular, linear) object velocity.
+        self._linear, self._angular = self._velocity[3:], self._velocity[:3]
+        self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
+        self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
+        cls = type(self)
+        # The step takes the reward from the info's terms unless a subclass changes the rule.
+        self._plain_reward = (
+            cls.compute_reward is RollEnv.compute_reward
+            and cls.reward_terms is RollEnv.reward_terms
+        )
 
     # --- arguments -------------------------------------------------------------------------
     @staticmethod
@@ -370,41 +418,72 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             raise ValueError(
                 f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
             )
-        self._apply_action(np.clip(np.nan_to_num(a), -1.0, 1.0))
-        self.sim.step(self.frame_skip)
+        self._apply_action(a)
+        sim = self.sim
+        sim.step(self.frame_skip)
         self._steps += 1
         unstable = self._diverged()
-        if unstable:
-            obs = self._last_obs
+        sim.begin_readout()
+        try:
+            if unstable:
+                obs = self._last_obs
+            else:
+                obs = self._get_obs()
+                self._last_obs = obs
+            dropped = not unstable and self._task_failure()
+            info = self._get_info(obs, unstable=unstable, dropped=dropped)
+        finally:
+            sim.end_readout()
+        if self._plain_reward:
+            reward = info["reward_distance"] + info["reward_success"] + info["reward_drop"]
         else:
-            obs = self._get_obs()
-            self._last_obs = obs
-        dropped = not unstable and self._task_failure()
-        info = self._get_info(obs, unstable=unstable, dropped=dropped)
-        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+            reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         terminated = bool(unstable or dropped or info["is_success"])
         if self.render_mode == "human":
             self.render()
-        return self._copy_obs(obs), reward, terminated, False, info
+        return (
+            {
+                "observation": obs["observation"].copy(),
+                "achieved_goal": obs["achieved_goal"].copy(),
+                "desired_goal": obs["desired_goal"].copy(),
+            },
+            reward,
+            terminated,
+            False,
+            info,
+        )
 
     def _apply_action(self, a: NDArray[np.float64]) -> None:
+        """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0)."""
+        tilt_step = self._tilt_step
         if self.action_mode == "full":
+            a = np.minimum(np.maximum(a, -1.0), 1.0)  # NaN stays NaN here ...
+            if math.isnan(np.add.reduce(a)):
+                a[np.isnan(a)] = 0.0  # ... and becomes 0 (inf was clipped to +-1)
             ctrl = self._ctrl_mid + a * self._ctrl_half
-        else:
-            ctrl = self._hold_ctrl.copy()
-            ctrl[_TILT] = self._ctrl_mid[_TILT] + a[0] * self._ctrl_half[_TILT]
+            change = float(ctrl[_TILT]) - self._tilt_target
+            self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
+            ctrl[_TILT] = self._tilt_target
+            self._ctrl[self._actuators] = ctrl
+            return
+        # "tilt": every other actuator holds the episode's starting pose.
+        x = float(a[0])
+        x = 0.0 if x != x else (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
-        step = float(np.clip(ctrl[_TILT] - self._tilt_target, -self._tilt_step, self._tilt_step))
-        self._tilt_target += step
-        ctrl[_TILT] = self._tilt_target
-        if self.action_mode == "tilt" and self.tilt_axis:
+        change = self._tilt_mid + x * self._tilt_half - self._tilt_target
+        self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
+        hold = self._hold_ctrl
+        ctrl = self._ctrl
+        ctrl[self._actuators] = hold
+        ctrl[self._tilt_id] = self._tilt_target
+        if self.tilt_axis:
             # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
             # the palm centre): slide the mount so that line stays put in the world. From the
             # palm-up pose, hand z = world x and a tilt t sends it to (cos t, 0, -sin t).
-            ctrl[_SLIDE_X] += self.tilt_axis * (1.0 - math.cos(self._tilt_target))
-            ctrl[_SLIDE_Z] += self.tilt_axis * math.sin(self._tilt_target)
-        self.sim.data.ctrl[self.sim.actuator_ids] = ctrl
+            axis, tilt = self.tilt_axis, self._tilt_target
+            ctrl[self._slide_x_id] = hold[_SLIDE_X] + axis * (1.0 - math.cos(tilt))
+            ctrl[self._slide_z_id] = hold[_SLIDE_Z] + axis * math.sin(tilt)
 
     # --- hooks for the tasks ---------------------------------------------------------------
     def _reset_task(self, variation: Variation) -> None:
@@ -418,28 +497,25 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- observation -----------------------------------------------------------------------
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
-        data = sim.data
-        obj_pos, obj_rot = sim.object_pose()
-        vertices = self.sensor.measure(obj_pos, obj_rot, self.np_random)
-        palm_pos, palm_rot = sim.palm_pose()
+        vertices = self.sensor.measure(sim._object_pos, sim._object_rot, self.np_random)
         palm_quat = np.empty(4)
-        mujoco.mju_mat2Quat(palm_quat, palm_rot.ravel())
-        _, est_rot = estimate_pose(self.sensor.model_points, vertices)
-        angle = roll_angle(palm_rot.T @ est_rot)
+        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
+        est_rot = self._pose_estimator.rotation(vertices)
+        angle = roll_angle(sim._palm_rot_t @ est_rot)
+        joints = self._joint_views
+        if joints is None:
+            joints = (
+                self._qpos[self._hand_qpos],
+                self._qvel[self._hand_qvel],
+                self._qpos[self._arm_qpos],
+            )
         observation = np.concatenate(
-            [
-                vertices.ravel(),
-                data.qpos[sim.hand_qpos],
-                data.qvel[sim.hand_qvel],
-                data.qpos[sim.arm_qpos],
-                palm_pos,
-                palm_quat,
-            ]
+            (vertices.ravel(), joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
         )
         return {
             "observation": observation,
             "achieved_goal": np.array([math.cos(angle), math.sin(angle)]),
-            "desired_goal": np.array([math.cos(self._target_angle), math.sin(self._target_angle)]),
+            "desired_goal": self._desired_goal.copy(),
         }
 
     @staticmethod
@@ -492,26 +568,44 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
     ) -> dict[str, Any]:
         sim = self.sim
-        pos, rot = sim.object_pose()
-        velocity = sim.object_velocity()
-        speed = float(np.linalg.norm(velocity[:3]))
-        spin = float(np.linalg.norm(velocity[3:]))
+        body = sim.object_body
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, self._object_xmat)
+        raw = self._velocity
+        mujoco.mj_objectVelocity(sim.model, sim.data, self._body_type, body, raw, 0)
+        velocity = raw[self._velocity_order]
+        linear, angular = self._linear, self._angular
+        speed_sq = linear.dot(linear)
+        speed = math.sqrt(speed_sq)
+        spin = math.sqrt(angular.dot(angular))
         face = sim.resting_face()
-        on_hand = sim.hand_contact_count() > 0 and not any(sim.object_touches_world())
+        contacts, on_table, on_floor = sim._contact_summary()
+        on_hand = contacts > 0 and not (on_table or on_floor)
         resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED
         self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
         at_rest = self._rest_steps * self.dt >= AT_REST_TIME
         success = bool(at_rest and face == self.target_face and not unstable and not dropped)
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, rot.ravel())
+        # Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia.
+        rot = sim._object_rot
+        inertia = rot @ self._prism.inertia @ rot.T
+        energy = 0.5 * (self._prism.mass * float(speed_sq) + float(angular @ inertia @ angular))
+        z0, z1, z2 = sim._palm_rot_t[2].tolist()  # hand +z in the world
+        tilt = math.atan2(-z2, math.hypot(z0, z1))
+        pos = sim._object_pos.copy()
+        # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
+        # finite arrays as they are, so testing a sum is enough.
+        if unstable or not (
+            math.isfinite(energy) and math.isfinite(sum(pos.tolist()) + sum(quat.tolist()))
+        ):
+            pos, quat, velocity = np.nan_to_num(pos), np.nan_to_num(quat), np.nan_to_num(velocity)
         info: dict[str, Any] = {
-            "object_pos": np.nan_to_num(pos),
-            "object_quat": np.nan_to_num(quat),
-            "object_velocity": np.nan_to_num(velocity),
+            "object_pos": pos,
+            "object_quat": quat,
+            "object_velocity": velocity,
             "resting_face": face,
-            "kinetic_energy": float(np.nan_to_num(self._kinetic_energy(velocity, rot))),
-            "palm_tilt": float(np.nan_to_num(self._palm_tilt())),
-            "contact_count": sim.hand_contact_count(),
+            "kinetic_energy": energy if math.isfinite(energy) else float(np.nan_to_num(energy)),
+            "palm_tilt": tilt if math.isfinite(tilt) else float(np.nan_to_num(tilt)),
+            "contact_count": contacts,
             "on_hand": on_hand,
             "at_rest": bool(at_rest),
             "dropped": bool(dropped),
@@ -519,8 +613,29 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "is_success": success,
             "time": float(sim.data.time),
         }
-        info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
+        if self._plain_reward:
+            info.update(self._scalar_reward_terms(obs["achieved_goal"], bool(dropped)))
+        else:
+            info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
+
+    def _scalar_reward_terms(
+        self, achieved_goal: NDArray[np.float64], dropped: bool
+    ) -> dict[str, float]:
+        """:meth:`reward_terms` of one goal pair against this env's desired goal, in floats.
+
+        The same operations in the same order as the array version, hence the same numbers.
+        """
+        a0, a1 = achieved_goal.tolist()
+        d0, d1 = self._desired
+        cos = a0 * d0 + a1 * d1
+        sin = a0 * d1 - a1 * d0
+        distance = abs(float(np.arctan2(sin, cos)))
+        return {
+            "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
+            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) and not dropped),
+            "reward_drop": -DROP_PENALTY * dropped,
+        }
 
     def _kinetic_energy(self, velocity: NDArray[np.float64], rot: NDArray[np.float64]) -> float:
         """Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia."""
@@ -530,20 +645,28 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
     def _palm_tilt(self) -> float:
         """The palm's tilt: the angle of hand +z below the horizontal (the paper's theta)."""
-        _, rot = self.sim.palm_pose()
-        z = rot[:, 2]
-        return math.atan2(-z[2], math.hypot(z[0], z[1]))
+        z0, z1, z2 = self.sim._palm_rot_t[2].tolist()  # hand +z in the world
+        return math.atan2(-z2, math.hypot(z0, z1))
 
     # --- simulation health -----------------------------------------------------------------
     def _divergence_count(self) -> int:
-        return int(sum(self.sim.data.warning[int(w)].number for w in _DIVERGENCE_WARNINGS))
+        numbers = self._warning_number.tolist()
+        return sum(numbers[i] for i in _DIVERGENCE_INDEX)
 
     def _diverged(self) -> bool:
+        """Whether MuJoCo warned of divergence since the last check, or the state is not finite.
+
+        Checked once per env step, after all of its physics steps.
+        """
         count = self._divergence_count()
         diverged = count > self._warnings_seen
         self._warnings_seen = count
-        data = self.sim.data
-        return diverged or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+        # x . 0 is NaN exactly when some x is NaN or infinite.
+        return (
+            diverged
+            or math.isnan(self._qpos.dot(self._qpos_zeros))
+            or math.isnan(self._qvel.dot(self._qvel_zeros))
+        )
 
     # --- rendering -------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:

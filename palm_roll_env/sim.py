@@ -4,6 +4,11 @@
 once, looks every name up once (joints, actuators, sites, geoms: the names of
 :mod:`palm_roll_env.constants`), and from then on reads and writes MuJoCo's arrays through
 precomputed index arrays only, so that nothing in the step path spells a name.
+
+The environments read the state several times per step (contacts for the reward, the success
+test and the task's failure test, say). Between :meth:`HandSim.begin_readout` and
+:meth:`HandSim.end_readout` the object's contacts are worked out once and reused; outside such
+a bracket every call reads MuJoCo's data afresh.
 """
 
 from __future__ import annotations
@@ -24,11 +29,19 @@ from palm_roll_env.constants import (
     PALM_GEOM,
     PALM_SITE,
 )
-from palm_roll_env.poses import object_pose_on_palm, pose_to_qpos, resting_face
+from palm_roll_env.poses import object_pose_on_palm, pose_to_qpos
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.scene import ShapeVariation, build_model
 
 __all__ = ["HandSim"]
+
+
+def as_index(ids: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """``ids`` as a slice when they are consecutive (a view, not a copy, when indexing)."""
+    ids = np.asarray(ids, dtype=np.intp)
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + int(ids.size))
+    return ids
 
 
 def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> NDArray[np.intp]:
@@ -55,6 +68,7 @@ class HandSim:
     """
 
     def __init__(self, prism: PrismSpec, variation: ShapeVariation | None = None) -> None:
+        self._memo: dict[str, object] | None = None
         self.prism = prism
         self.variation = variation or ShapeVariation()
         self.model = build_model(prism, self.variation)
@@ -82,11 +96,51 @@ class HandSim:
         self._is_floor_geom = static & planes
         self._is_table_geom = static & ~planes
         self._is_hand_geom = ~static & ~self._is_object_geom
+        # The same classes as plain sets, for the few contacts of one step.
+        self._object_geom_set = frozenset(self.object_geoms.tolist())
+        self._hand_geom_set = frozenset(np.flatnonzero(self._is_hand_geom).tolist())
+        self._table_geom_set = frozenset(np.flatnonzero(self._is_table_geom).tolist())
+        self._floor_geom_set = frozenset(np.flatnonzero(self._is_floor_geom).tolist())
         self.ctrl_low = m.actuator_ctrlrange[self.actuator_ids, 0].copy()
         self.ctrl_high = m.actuator_ctrlrange[self.actuator_ids, 1].copy()
         #: Control vector of the palm-up home pose (every joint target at 0, within range).
         self.home_ctrl = np.clip(0.0, self.ctrl_low, self.ctrl_high)
         self._renderer: mujoco.Renderer | None = None
+        # Views into MuJoCo's arrays: they follow the state and live as long as self.data.
+        d = self.data
+        self._palm_pos = d.site_xpos[self.palm_site]
+        self._palm_rot = d.site_xmat[self.palm_site].reshape(3, 3)
+        self._palm_rot_t = self._palm_rot.T
+        self._object_pos = d.xpos[self.object_body]
+        self._object_rot = d.xmat[self.object_body].reshape(3, 3)
+        self._object_com = d.xipos[self.object_body]
+        self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
+        self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
+
+    # --- the simulated object -------------------------------------------------------------
+    @property
+    def prism(self) -> PrismSpec:
+        """The simulated object."""
+        return self._prism
+
+    @prism.setter
+    def prism(self, prism: PrismSpec) -> None:
+        self._prism = prism
+        #: Outward face normals in the object frame, rolling order (for resting_face).
+        self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in prism.faces])
+
+    # --- a readout of one state -----------------------------------------------------------
+    def begin_readout(self) -> None:
+        """Reuse what is worked out from the state until :meth:`end_readout` (same state)."""
+        self._memo = {}
+
+    def end_readout(self) -> None:
+        """Read MuJoCo's data afresh again at every call."""
+        self._memo = None
+
+    def _state_changed(self) -> None:
+        if self._memo is not None:
+            self._memo = {}
 
     # --- state --------------------------------------------------------------------------
     def reset_palm_up(self) -> None:
@@ -94,6 +148,7 @@ class HandSim:
         mujoco.mj_resetData(self.model, self.data)
         self.data.ctrl[self.actuator_ids] = self.home_ctrl
         mujoco.mj_forward(self.model, self.data)
+        self._state_changed()
 
     def pose_arm(self, targets: NDArray[np.float64]) -> None:
         """Put the arm mount at ``targets`` (one value per ARM_JOINTS entry) and hold it there.
@@ -111,6 +166,7 @@ class HandSim:
         self.data.qvel[self.arm_qvel] = 0.0
         self.data.ctrl[self.actuator_ids[: len(ARM_JOINTS)]] = targets
         mujoco.mj_forward(self.model, self.data)
+        self._state_changed()
 
     def place_on_palm(
         self,
@@ -133,10 +189,12 @@ class HandSim:
         self.data.qpos[self.object_qpos : self.object_qpos + 7] = pose_to_qpos(pos, rot)
         self.data.qvel[self.object_qvel : self.object_qvel + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
+        self._state_changed()
 
     def step(self, nstep: int = 1) -> None:
-        """Advance the physics ``nstep`` timesteps."""
-        mujoco.mj_step(self.model, self.data, nstep=nstep)
+        """Advance the physics ``nstep`` timesteps (one call into MuJoCo, no Python per step)."""
+        mujoco.mj_step(self.model, self.data, nstep)
+        self._state_changed()
 
     # --- reading ------------------------------------------------------------------------
     def palm_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -153,30 +211,47 @@ class HandSim:
             self.data.xmat[self.object_body].reshape(3, 3).copy(),
         )
 
+    def palm_pose_view(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`palm_pose` as views into MuJoCo's data: no copies, do not write to them."""
+        return self._palm_pos, self._palm_rot
+
+    def object_pose_view(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`object_pose` as views into MuJoCo's data: no copies, do not write to them."""
+        return self._object_pos, self._object_rot
+
     def com_in_hand(self) -> NDArray[np.float64]:
         """The object's centre of mass in the hand frame."""
-        palm_pos, palm_rot = self.palm_pose()
-        return palm_rot.T @ (self.data.xipos[self.object_body] - palm_pos)
+        return self._palm_rot_t @ (self._object_com - self._palm_pos)
 
     def object_rot_in_hand(self) -> NDArray[np.float64]:
         """Orientation of the object frame in the hand frame."""
-        _, palm_rot = self.palm_pose()
-        return palm_rot.T @ self.data.xmat[self.object_body].reshape(3, 3)
+        return self._palm_rot_t @ self._object_rot
 
     def resting_face(self) -> int:
-        """The face of the object that points most nearly into the palm."""
-        return resting_face(self.prism, self.object_rot_in_hand())
+        """The face of the object that points most nearly into the palm.
+
+        See :func:`palm_roll_env.poses.resting_face`; the face normals are kept per prism.
+        """
+        down = self._normals @ self.object_rot_in_hand().T
+        return int(np.argmin(down[:, 1]))
 
     def object_velocity(self) -> NDArray[np.float64]:
         """World linear velocity of the object's centre of mass and its angular velocity."""
         out = np.zeros(6)
-        mujoco.mj_objectVelocity(
-            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self.object_body, out, 0
-        )
-        return np.concatenate([out[3:], out[:3]])
+        mujoco.mj_objectVelocity(self.model, self.data, self._body_type, self.object_body, out, 0)
+        return out[self._velocity_order]
 
     def _object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Other geoms touching the object, and the signed distances of those contacts."""
+        memo = self._memo
+        if memo is not None:
+            found = memo.get("contacts")
+            if found is None:
+                found = memo["contacts"] = self._read_object_contacts()
+            return found  # type: ignore[return-value]
+        return self._read_object_contacts()
+
+    def _read_object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         n = self.data.ncon
         geoms = self.data.contact.geom[:n]
         mine = self._is_object_geom[geoms]
@@ -184,15 +259,46 @@ class HandSim:
         other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])[touching]
         return other, self.data.contact.dist[:n][touching]
 
+    def _contact_summary(self) -> tuple[int, bool, bool]:
+        """(contacts with the hand, touches the table, touches the floor) of the object."""
+        memo = self._memo
+        if memo is not None:
+            found = memo.get("summary")
+            if found is not None:
+                return found  # type: ignore[return-value]
+        hand = 0
+        table = floor = False
+        n = self.data.ncon
+        if n:
+            mine = self._object_geom_set
+            for g1, g2 in self.data.contact.geom[:n].tolist():
+                if g1 in mine:
+                    if g2 in mine:
+                        continue
+                    other = g2
+                elif g2 in mine:
+                    other = g1
+                else:
+                    continue
+                if other in self._hand_geom_set:
+                    hand += 1
+                elif other in self._table_geom_set:
+                    table = True
+                elif other in self._floor_geom_set:
+                    floor = True
+        summary = (hand, table, floor)
+        if memo is not None:
+            memo["summary"] = summary
+        return summary
+
     def hand_contact_count(self) -> int:
         """Number of contacts between the object and the hand (palm or fingers)."""
-        other, _ = self._object_contacts()
-        return int(np.count_nonzero(self._is_hand_geom[other]))
+        return self._contact_summary()[0]
 
     def object_touches_world(self) -> tuple[bool, bool]:
         """Whether the object touches (the table, the floor)."""
-        other, _ = self._object_contacts()
-        return bool(np.any(self._is_table_geom[other])), bool(np.any(self._is_floor_geom[other]))
+        _, table, floor = self._contact_summary()
+        return table, floor
 
     def object_touches_palm(self) -> bool:
         """Whether any contact joins the object and the palm's collision box."""

@@ -7,9 +7,17 @@ over the corners, starting from corner 0, which spreads them over both end faces
 three are never collinear.
 
 :func:`estimate_pose` recovers the object's pose from such a measurement by the least-squares
-rigid fit of the known corner positions (Kabsch, through
-:meth:`scipy.spatial.transform.Rotation.align_vectors` on centred point sets). It is what
-controllers use; they never see the simulator's true pose.
+rigid fit of the known corner positions (Kabsch on centred point sets, as
+:meth:`scipy.spatial.transform.Rotation.align_vectors` computes it). It is what controllers use;
+they never see the simulator's true pose. :class:`PoseEstimator` is the same fit for one fixed
+set of model points, for the step path: it centres them once and skips the argument checks.
+
+The fit runs in the step path of the environments and of the controllers, so it is written out
+here rather than called through ``Rotation``: the same operations in the same order as SciPy's
+(the SVD of the same 3x3 matrix, the same quaternion round trip, in double precision), which
+gives bit-for-bit the same rotation at a fraction of the cost. Degenerate point sets (where
+SciPy warns that the rotation is not uniquely defined) and non-finite points go through SciPy
+itself, for its warning and errors.
 """
 
 from __future__ import annotations
@@ -20,7 +28,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["VisionSensor", "estimate_pose", "spread_corners"]
+try:  # NumPy's SVD kernel without the wrapper (argument checks, error-state context).
+    from numpy.linalg import _umath_linalg
+
+    _SVD = _umath_linalg.svd_f
+except (ImportError, AttributeError):  # pragma: no cover - other NumPy layouts
+    _SVD = None
+
+__all__ = ["PoseEstimator", "VisionSensor", "estimate_pose", "quat_to_matrix", "spread_corners"]
 
 
 def spread_corners(corners: NDArray[np.float64], count: int) -> NDArray[np.intp]:
@@ -64,10 +79,156 @@ def estimate_pose(
         )
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise ValueError("estimate_pose got NaN or inf among the points")
+    p_mean = p.mean(axis=0)
+    q_mean = np.add.reduce(q, 0) / len(q)  # = q.mean(axis=0), bit for bit
+    rot = PoseEstimator._rotation((p - p_mean).tolist(), q, q_mean)
+    if rot is None:  # degenerate: SciPy warns
+        return _scipy_pose(p, q)
+    return q_mean - rot @ p_mean, rot
+
+
+def _scipy_pose(
+    p: NDArray[np.float64], q: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The fit through SciPy's ``Rotation.align_vectors`` (the reference the fast path follows)."""
     p_mean, q_mean = p.mean(axis=0), q.mean(axis=0)
     rotation, _ = Rotation.align_vectors(q - q_mean, p - p_mean)
     rot = rotation.as_matrix()
     return q_mean - rot @ p_mean, rot
+
+
+def quat_to_matrix(x: float, y: float, z: float, w: float) -> list[list[float]]:
+    """The 3x3 rotation of the unit quaternion (x, y, z, w), as SciPy's ``as_matrix``."""
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return [
+        [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+        [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+        [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2],
+    ]
+
+
+def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of an orthogonal 3x3 matrix, as SciPy computes it."""
+    d0, d1, d2 = m[0][0], m[1][1], m[2][2]
+    d3 = d0 + d1 + d2
+    choice, top = 0, d0
+    if d1 > top:
+        choice, top = 1, d1
+    if d2 > top:
+        choice, top = 2, d2
+    if d3 > top:
+        choice = 3
+    q = [0.0, 0.0, 0.0, 0.0]
+    if choice != 3:
+        i = choice
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        q[i] = 1 - d3 + 2 * m[i][i]
+        q[j] = m[j][i] + m[i][j]
+        q[k] = m[k][i] + m[i][k]
+        q[3] = m[k][j] - m[j][k]
+    else:
+        q[0] = m[2][1] - m[1][2]
+        q[1] = m[0][2] - m[2][0]
+        q[2] = m[1][0] - m[0][1]
+        q[3] = 1 + d3
+    x, y, z, w = q
+    norm = math.sqrt((x * x + y * y + z * z) + w * w)
+    return x / norm, y / norm, z / norm, w / norm
+
+
+class PoseEstimator:
+    """:func:`estimate_pose` for one fixed set of model points, centred once.
+
+    ``rotation(observed)`` and ``pose(observed)`` give exactly what
+    ``estimate_pose(model_points, observed)`` gives, without re-checking the shapes (the caller
+    guarantees a (k, 3) float array); non-finite points still raise its ValueError.
+    """
+
+    def __init__(self, model_points: NDArray[np.float64]) -> None:
+        p = np.array(model_points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or len(p) < 3 or not np.all(np.isfinite(p)):
+            raise ValueError(
+                f"PoseEstimator needs finite (k, 3) model points with k >= 3, {p.shape}"
+            )
+        self.model_points = p
+        self._p_mean = p.mean(axis=0)
+        self._p_centred = p - self._p_mean
+        self._p_rows = self._p_centred.tolist()
+
+    def rotation(self, observed: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The fitted 3x3 rotation."""
+        rot = self._rotation(self._p_rows, observed)
+        if rot is None:
+            return estimate_pose(self.model_points, observed)[1]
+        return rot
+
+    def pose(
+        self, observed: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The fitted position and 3x3 rotation."""
+        q_mean = np.add.reduce(observed, 0) / len(observed)
+        rot = self._rotation(self._p_rows, observed, q_mean)
+        if rot is None:
+            return estimate_pose(self.model_points, observed)
+        return q_mean - rot @ self._p_mean, rot
+
+    @staticmethod
+    def _rotation(
+        p_centred: list[list[float]],
+        q: NDArray[np.float64],
+        q_mean: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64] | None:
+        """Kabsch on the centred sets as SciPy's ``align_vectors`` does it; None: ask SciPy.
+
+        The cross-covariance ``einsum("ji,jk->ik", q - mean(q), p_centred)`` is summed here in
+        floats in einsum's order (plain sums of products, no fused multiply-adds), the SVD and
+        the product ``u @ vh`` are NumPy's (LAPACK, BLAS), and the quaternion round trip of
+        SciPy's Cython code is repeated operation for operation.
+        """
+        if _SVD is None:  # pragma: no cover - other NumPy layouts
+            return None
+        rows = q.tolist()
+        k = len(rows)
+        if q_mean is None:
+            x, y, z = rows[0]
+            for row in rows[1:]:
+                x += row[0]
+                y += row[1]
+                z += row[2]
+            mx, my, mz = x / k, y / k, z / k
+        else:
+            mx, my, mz = q_mean.tolist()
+        b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
+        for (qx, qy, qz), (px, py, pz) in zip(rows, p_centred, strict=True):
+            qx -= mx
+            qy -= my
+            qz -= mz
+            b00 += qx * px
+            b01 += qx * py
+            b02 += qx * pz
+            b10 += qy * px
+            b11 += qy * py
+            b12 += qy * pz
+            b20 += qz * px
+            b21 += qz * py
+            b22 += qz * pz
+        if not math.isfinite(b00 + b01 + b02 + b10 + b11 + b12 + b20 + b21 + b22):
+            return None  # SciPy raises on non-finite points
+        u, s, vh = _SVD(np.array([[b00, b01, b02], [b10, b11, b12], [b20, b21, b22]]))
+        m = np.dot(u, vh).tolist()
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+        det = m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
+        det += m02 * (m10 * m21 - m11 * m20)
+        s0, s1, s2 = s.tolist()
+        if det < 0:  # an improper rotation: flip the last singular direction
+            s2 = -s2
+            u[:, -1] = -u[:, -1]
+            m = np.dot(u, vh).tolist()
+        if not s1 + s2 >= 1e-16 * s0:
+            return None  # degenerate (SciPy warns) or an SVD that did not converge
+        return np.array(quat_to_matrix(*matrix_to_quat(m)))
 
 
 class VisionSensor:

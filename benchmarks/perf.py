@@ -1,0 +1,568 @@
+"""Speed of the environments against the physics underneath them, measured side by side.
+
+``palm-roll-bench perf`` measures, in one run, on the same compiled model and the same machine:
+
+* **raw physics**: ``mujoco.mj_step(model, data, nstep=frame_skip)`` replaying the very
+  trajectory the environment runs (its controls, written before every call), the ceiling;
+* **the environment**: ``env.unwrapped.step`` and the ``gymnasium.make`` env (its default
+  wrappers) on the same actions from the same seeded resets, in physics steps per second
+  (env steps x ``frame_skip``), and their ratio to the raw rate; the real-time factor
+  (simulated seconds per wall second, one core);
+* **vector envs**: ``SyncVectorEnv`` and ``AsyncVectorEnv`` of 1 and 2 environments on seeded
+  random actions (autoresets included);
+* **the expert**: the time of each ``predict`` call (median, p95) and its mean over an episode
+  against the mean env step, and the force-distribution solve
+  (``controllers.force_distribution.solve_contact_forces``) when it is importable;
+* **the evaluation grid**: episodes per second with 1 and 2 worker processes.
+
+Rates swing with whatever else the machine runs; ratios measured side by side do not, so
+every comparison is made within one round (raw, unwrapped and ``make`` back to back, their
+order rotated from round to round) and the median over rounds is reported. The one-process
+measurements (physics, env, expert) use this thread's CPU time by default (``clock="cpu"``:
+time spent descheduled by other processes does not count; ``"wall"`` for wall-clock time); the
+vector envs and the grid, which span processes, use wall-clock time. Only the steps are timed:
+resets, recording and process start-up are not (the vector and grid rates include their
+resets, as a user sees them).
+
+The workload of ``PalmRoll-v0`` is the expert rolling the cube two faces (seeded episodes one
+after the other, recorded once and replayed); that of ``GraspRoll-v0`` is seeded uniform
+random actions. The result is printed as a table and written as JSON (:data:`JSON_KEYS`).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.grid import make_controller, product_grid
+
+__all__ = [
+    "JSON_KEYS",
+    "TARGETS",
+    "PerfConfig",
+    "format_report",
+    "run_perf",
+    "write_json",
+]
+
+#: Top-level keys of the JSON result.
+JSON_KEYS: tuple[str, ...] = (
+    "schema",
+    "machine",
+    "config",
+    "envs",
+    "vector",
+    "expert",
+    "force_distribution",
+    "grid",
+    "ratios",
+    "targets",
+)
+#: What the issue asks: ratio name -> (bound, "min" or "max").
+TARGETS: dict[str, tuple[float, str]] = {
+    "PalmRoll-v0/unwrapped": (0.90, "min"),
+    "PalmRoll-v0/make": (0.85, "min"),
+    "GraspRoll-v0/unwrapped": (0.90, "min"),
+    "GraspRoll-v0/make": (0.85, "min"),
+    "PalmRoll-v0/real_time_factor_make": (15.0, "min"),
+    "expert/predict_overhead": (0.10, "max"),
+    "grid/speedup_2_workers": (1.7, "min"),
+}
+SCHEMA = "palm-roll-perf/1"
+#: Clocks of the one-process measurements: this thread's CPU time, or wall-clock time.
+CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.thread_time, "wall": time.perf_counter}
+
+
+@dataclass(frozen=True)
+class PerfConfig:
+    """Sizes of the measurement (the defaults take about two minutes on two cores)."""
+
+    envs: tuple[str, ...] = ("PalmRoll-v0", "GraspRoll-v0")
+    steps: int = 1500
+    repeats: int = 7
+    vector_env: str = "PalmRoll-v0"
+    vector_steps: int = 600
+    controller: str = "expert"
+    expert_episodes: int = 3
+    force_calls: int = 200
+    grid_seeds: int = 8
+    seed: int = 0
+    sections: tuple[str, ...] = ("envs", "vector", "expert", "force", "grid")
+    clock: str = "cpu"
+
+    def __post_init__(self) -> None:
+        if self.clock not in CLOCKS:
+            raise ValueError(f"clock={self.clock!r} is not allowed; choose one of {list(CLOCKS)}")
+
+    @property
+    def timer(self) -> Callable[[], float]:
+        """The clock of the one-process measurements."""
+        return CLOCKS[self.clock]
+
+    @classmethod
+    def quick(cls, **changes: Any) -> PerfConfig:
+        """A tiny run (seconds): for tests and a first look, not for figures."""
+        sizes: dict[str, Any] = dict(
+            steps=40, repeats=1, vector_steps=10, expert_episodes=1, force_calls=3, grid_seeds=1
+        )
+        sizes.update(changes)
+        return cls(**sizes)
+
+
+# --- physics against env -------------------------------------------------------------------
+@dataclass
+class _Episode:
+    seed: int
+    actions: list[np.ndarray] = field(default_factory=list)
+    ctrls: list[np.ndarray] = field(default_factory=list)
+    start: Any = None  # MjData right after the reset
+    final_qpos: np.ndarray | None = None
+
+
+def _policy_for(env_id: str, config: PerfConfig, env: gym.Env[Any, Any]) -> Callable[..., Any]:
+    """``act(obs, first) -> action``: the expert on PalmRoll, seeded random actions otherwise."""
+    if env_id.endswith("PalmRoll-v0"):
+        policy = make_controller(config.controller, env)
+
+        def expert(obs: Any, first: bool) -> Any:
+            return policy.predict(obs, None, np.array([first]), deterministic=True)[0]
+
+        return expert
+    rng = np.random.default_rng(config.seed)
+    space = env.action_space
+
+    def random_action(obs: Any, first: bool) -> Any:
+        return rng.uniform(space.low, space.high).astype(space.dtype)
+
+    return random_action
+
+
+def _env_kwargs(env_id: str) -> dict[str, Any]:
+    return {"target_face": 2} if env_id.endswith("PalmRoll-v0") else {}
+
+
+def _record(env_id: str, config: PerfConfig) -> tuple[gym.Env[Any, Any], list[_Episode]]:
+    """Play the workload once through ``gymnasium.make``; its episodes, to replay."""
+    env = gym.make(env_id, **_env_kwargs(env_id))
+    base = env.unwrapped
+    act = _policy_for(env_id, config, env)
+    model, data = base.sim.model, base.sim.data  # type: ignore[attr-defined]
+    episodes: list[_Episode] = []
+    total, seed = 0, config.seed
+    while total < config.steps:
+        obs, _ = env.reset(seed=seed)
+        episode = _Episode(seed)
+        episode.start = mujoco.MjData(model)
+        mujoco.mj_copyData(episode.start, model, data)
+        done, first = False, True
+        while not done and total < config.steps:
+            action = np.array(act(obs, first), copy=True)
+            obs, _, terminated, truncated, _ = env.step(action)
+            episode.actions.append(action)
+            episode.ctrls.append(data.ctrl.copy())
+            done, first = terminated or truncated, False
+            total += 1
+        episode.final_qpos = data.qpos.copy()
+        episodes.append(episode)
+        seed += 1
+    return env, episodes
+
+
+def _time_raw(
+    model: mujoco.MjModel, episodes: Sequence[_Episode], nstep: int, clock: Callable[[], float]
+) -> tuple[float, bool]:
+    """Seconds of mj_step over the recorded trajectory, and whether it ends where the env did."""
+    data = mujoco.MjData(model)
+    ctrl = data.ctrl
+    step = mujoco.mj_step
+    seconds, same = 0.0, True
+    for episode in episodes:
+        mujoco.mj_copyData(data, model, episode.start)
+        start = clock()
+        for c in episode.ctrls:
+            ctrl[:] = c
+            step(model, data, nstep)
+        seconds += clock() - start
+        same = same and bool(np.array_equal(data.qpos, episode.final_qpos))
+    return seconds, same
+
+
+def _time_env(
+    env: gym.Env[Any, Any], episodes: Sequence[_Episode], clock: Callable[[], float]
+) -> tuple[float, bool]:
+    """Seconds of ``env.step`` over the recorded actions (resets not timed)."""
+    data = env.unwrapped.sim.data  # type: ignore[attr-defined]
+    seconds, same = 0.0, True
+    for episode in episodes:
+        env.reset(seed=episode.seed)
+        step = env.step
+        start = clock()
+        for action in episode.actions:
+            step(action)
+        seconds += clock() - start
+        same = same and bool(np.array_equal(data.qpos, episode.final_qpos))
+    return seconds, same
+
+
+def _median(values: Sequence[float]) -> float:
+    return float(statistics.median(values))
+
+
+def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
+    """Raw physics, unwrapped and ``gymnasium.make`` rates of one environment, side by side."""
+    env, episodes = _record(env_id, config)
+    base = env.unwrapped
+    model = base.sim.model  # type: ignore[attr-defined]
+    nstep = int(base.frame_skip)  # type: ignore[attr-defined]
+    steps = sum(len(e.actions) for e in episodes)
+    physics = steps * nstep
+    clock = config.timer
+    runners: dict[str, Callable[[], tuple[float, bool]]] = {
+        "raw": lambda: _time_raw(model, episodes, nstep, clock),
+        "unwrapped": lambda: _time_env(base, episodes, clock),
+        "make": lambda: _time_env(env, episodes, clock),
+    }
+    rounds: list[dict[str, float]] = []
+    same = True
+    names = list(runners)
+    for r in range(config.repeats):
+        seconds: dict[str, float] = {}
+        for name in names[r % 3 :] + names[: r % 3]:
+            seconds[name], ok = runners[name]()
+            same = same and ok
+        rounds.append(seconds)
+    env.close()
+    rate = {name: _median([physics / s[name] for s in rounds]) for name in names}
+    ratio = {name: _median([s["raw"] / s[name] for s in rounds]) for name in ("unwrapped", "make")}
+    timestep = float(model.opt.timestep)
+    overhead = {
+        name: _median([(s[name] - s["raw"]) / steps * 1e6 for s in rounds])
+        for name in ("unwrapped", "make")
+    }
+    return {
+        "workload": f"{config.controller} (seeded episodes)"
+        if env_id.endswith("PalmRoll-v0")
+        else "seeded uniform random actions",
+        "env_steps": steps,
+        "episodes": len(episodes),
+        "frame_skip": nstep,
+        "timestep": timestep,
+        "rounds": config.repeats,
+        "clock": config.clock,
+        "same_trajectory": same,
+        "raw_physics_steps_per_s": rate["raw"],
+        "unwrapped_physics_steps_per_s": rate["unwrapped"],
+        "make_physics_steps_per_s": rate["make"],
+        "unwrapped_env_steps_per_s": rate["unwrapped"] / nstep,
+        "make_env_steps_per_s": rate["make"] / nstep,
+        "unwrapped_ratio": ratio["unwrapped"],
+        "make_ratio": ratio["make"],
+        "unwrapped_overhead_us_per_step": overhead["unwrapped"],
+        "make_overhead_us_per_step": overhead["make"],
+        "real_time_factor_raw": rate["raw"] * timestep,
+        "real_time_factor_unwrapped": rate["unwrapped"] * timestep,
+        "real_time_factor_make": rate["make"] * timestep,
+    }
+
+
+# --- vector envs ---------------------------------------------------------------------------
+def measure_vector(config: PerfConfig, raw_rate: float | None) -> dict[str, Any]:
+    """Sync and Async vector envs of 1 and 2 copies, seeded random actions, autoresets timed."""
+    env_id = config.vector_env
+    maker = functools.partial(gym.make, f"palm_roll_env:{env_id}")
+    out: dict[str, Any] = {"env_id": env_id, "steps": config.vector_steps, "results": {}}
+    for kind, cls in (("sync", gym.vector.SyncVectorEnv), ("async", gym.vector.AsyncVectorEnv)):
+        for n in (1, 2):
+            venv = cls([maker] * n)
+            try:
+                venv.reset(seed=config.seed)
+                rng = np.random.default_rng(config.seed)
+                space = venv.action_space
+                actions = [
+                    rng.uniform(space.low, space.high).astype(space.dtype)
+                    for _ in range(config.vector_steps + 1)
+                ]
+                venv.step(actions[0])
+                start = time.perf_counter()
+                for action in actions[1:]:
+                    venv.step(action)
+                seconds = time.perf_counter() - start
+                frame_skip = int(venv.get_attr("frame_skip")[0])
+                timestep = float(venv.get_attr("dt")[0]) / frame_skip
+            finally:
+                venv.close()
+            physics = n * config.vector_steps * frame_skip / seconds
+            out["results"][f"{kind}_{n}"] = {
+                "num_envs": n,
+                "env_steps_per_s": n * config.vector_steps / seconds,
+                "physics_steps_per_s": physics,
+                "ratio_to_raw": physics / raw_rate if raw_rate else None,
+                "real_time_factor": physics * timestep,
+            }
+    return out
+
+
+# --- the expert ----------------------------------------------------------------------------
+def measure_expert(config: PerfConfig) -> dict[str, Any]:
+    """Per-call predict time and its share of an env step, over whole episodes."""
+    env = gym.make("PalmRoll-v0", target_face=2)
+    policy = make_controller(config.controller, env)
+    predict: list[float] = []
+    steps: list[float] = []
+    clock = config.timer
+    for episode in range(config.expert_episodes):
+        obs, _ = env.reset(seed=config.seed + episode)
+        policy.reset()
+        done, first = False, True
+        while not done:
+            t0 = clock()
+            action, _ = policy.predict(obs, None, np.array([first]), deterministic=True)
+            t1 = clock()
+            obs, _, terminated, truncated, _ = env.step(action)
+            t2 = clock()
+            predict.append(t1 - t0)
+            steps.append(t2 - t1)
+            done, first = terminated or truncated, False
+    env.close()
+    us = np.array(predict) * 1e6
+    return {
+        "controller": config.controller,
+        "clock": config.clock,
+        "episodes": config.expert_episodes,
+        "steps": len(predict),
+        "predict_us_median": float(np.median(us)),
+        "predict_us_p95": float(np.percentile(us, 95)),
+        "predict_us_mean": float(us.mean()),
+        "env_step_us_mean": float(np.mean(steps) * 1e6),
+        "predict_overhead": float(np.sum(predict) / np.sum(steps)),
+    }
+
+
+def measure_force_distribution(config: PerfConfig) -> dict[str, Any]:
+    """Time of ``solve_contact_forces`` on a three-finger grasp of the cube, if it exists."""
+    try:
+        from controllers.force_distribution import solve_contact_forces
+    except Exception as exc:  # any reason it cannot be imported
+        return {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
+    # Thumb on one side face, two fingers on the other; lift 1 kg against gravity.
+    points = np.array([[0.02, 0.0, 0.0], [-0.02, 0.008, 0.0], [-0.02, -0.008, 0.0]])
+    normals = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    wrench = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
+    times: list[float] = []
+    clock = config.timer
+    try:
+        for _ in range(config.force_calls):
+            start = clock()
+            solve_contact_forces(points, normals, np.zeros(3), wrench, 1.0)
+            times.append(clock() - start)
+    except Exception as exc:  # report, do not fail the benchmark
+        return {"available": True, "error": f"{type(exc).__name__}: {exc}"}
+    us = np.array(times) * 1e6
+    return {
+        "available": True,
+        "problem": "3 contacts on a 40 mm cube, 1 kg lifted, mu 1",
+        "calls": len(times),
+        "clock": config.clock,
+        "solve_us_median": float(np.median(us)),
+        "solve_us_p95": float(np.percentile(us, 95)),
+    }
+
+
+# --- the evaluation grid -------------------------------------------------------------------
+def measure_grid(config: PerfConfig) -> dict[str, Any]:
+    """Episodes per second of an evaluation grid with 1 and 2 worker processes.
+
+    The grid is the cube rolled one and two faces, ``grid_seeds`` seeds each, through
+    :func:`benchmarks.evaluate.run_grid` (each worker builds its own environments).
+    """
+    from benchmarks.evaluate import make_env, run_grid
+
+    grid = product_grid([config.controller], prisms=["cube"], faces=[1, 2], seeds=config.grid_seeds)
+    # Build each cell's controller once here: calibrations are cached per process, and the
+    # workers are forked from this one, so neither run pays for them.
+    for cell in grid.cells:
+        env = make_env(cell)
+        make_controller(cell.controller, env)
+        env.close()
+    out: dict[str, Any] = {"controller": config.controller, "episodes": len(grid)}
+    for workers in (1, 2):
+        start = time.perf_counter()
+        run_grid(grid, workers, progress=None)
+        seconds = time.perf_counter() - start
+        out[f"workers_{workers}"] = {"seconds": seconds, "episodes_per_s": len(grid) / seconds}
+    out["speedup_2_workers"] = (
+        out["workers_2"]["episodes_per_s"] / out["workers_1"]["episodes_per_s"]
+    )
+    return out
+
+
+# --- the whole run -------------------------------------------------------------------------
+def _machine() -> dict[str, Any]:
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "gymnasium": gym.__version__,
+    }
+
+
+def _targets(ratios: dict[str, float | None]) -> dict[str, Any]:
+    out = {}
+    for name, (bound, kind) in TARGETS.items():
+        value = ratios.get(name)
+        met = None if value is None else (value >= bound if kind == "min" else value <= bound)
+        out[name] = {"value": value, "target": bound, "kind": kind, "met": met}
+    return out
+
+
+def run_perf(config: PerfConfig, progress: IO[str] | None = None) -> dict[str, Any]:
+    """Every measurement of ``config.sections``; the JSON-ready result (keys :data:`JSON_KEYS`)."""
+
+    def say(text: str) -> None:
+        if progress is not None:
+            print(text, file=progress, flush=True)
+
+    result: dict[str, Any] = {key: None for key in JSON_KEYS}
+    result.update(schema=SCHEMA, machine=_machine(), config=asdict(config), envs={})
+    ratios: dict[str, float | None] = {}
+    if "envs" in config.sections:
+        for env_id in config.envs:
+            say(f"physics vs env: {env_id} ({config.steps} steps x {config.repeats} rounds)")
+            found = measure_env(env_id, config)
+            result["envs"][env_id] = found
+            ratios[f"{env_id}/unwrapped"] = found["unwrapped_ratio"]
+            ratios[f"{env_id}/make"] = found["make_ratio"]
+            ratios[f"{env_id}/real_time_factor_make"] = found["real_time_factor_make"]
+    if "vector" in config.sections:
+        say(f"vector envs: {config.vector_env} ({config.vector_steps} steps)")
+        raw = result["envs"].get(config.vector_env, {}).get("raw_physics_steps_per_s")
+        result["vector"] = measure_vector(config, raw)
+    if "expert" in config.sections:
+        say(f"expert predict: {config.controller} ({config.expert_episodes} episodes)")
+        result["expert"] = measure_expert(config)
+        ratios["expert/predict_overhead"] = result["expert"]["predict_overhead"]
+    if "force" in config.sections:
+        say("force distribution solve")
+        result["force_distribution"] = measure_force_distribution(config)
+    if "grid" in config.sections:
+        say(f"evaluation grid: {config.controller}, 1 and 2 workers")
+        result["grid"] = measure_grid(config)
+        ratios["grid/speedup_2_workers"] = result["grid"]["speedup_2_workers"]
+    result["ratios"] = ratios
+    result["targets"] = _targets(ratios)
+    return result
+
+
+def _fmt(value: float | None, digits: int = 0) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:,.{digits}f}"
+
+
+def format_report(result: dict[str, Any]) -> str:
+    """The result as the plain-text tables the command prints."""
+    lines: list[str] = []
+    machine = result["machine"]
+    lines.append(
+        f"palm-roll perf  ({machine['processor']}, {machine['cpu_count']} CPUs, "
+        f"Python {machine['python']}, MuJoCo {machine['mujoco']}, NumPy {machine['numpy']})"
+    )
+    if result["envs"]:
+        lines.append("")
+        lines.append(
+            f"{'env':14s} {'physics steps/s':>16s} {'raw':>9s} {'unwrapped':>10s} "
+            f"{'make':>9s} {'RTF make':>9s} {'overhead us/step':>17s}  same trajectory"
+        )
+        for env_id, e in result["envs"].items():
+            lines.append(
+                f"{env_id:14s} {'raw/unwr./make':>16s} {_fmt(e['raw_physics_steps_per_s']):>9s} "
+                f"{_fmt(e['unwrapped_physics_steps_per_s']):>10s} "
+                f"{_fmt(e['make_physics_steps_per_s']):>9s} "
+                f"{_fmt(e['real_time_factor_make'], 1):>9s} "
+                f"{_fmt(e['unwrapped_overhead_us_per_step'], 1):>8s} /"
+                f"{_fmt(e['make_overhead_us_per_step'], 1):>7s}  {e['same_trajectory']}"
+            )
+            lines.append(
+                f"{'':14s} {'ratio to raw':>16s} {'1.000':>9s} {e['unwrapped_ratio']:>10.3f} "
+                f"{e['make_ratio']:>9.3f}   ({e['env_steps']} steps, {e['workload']}, "
+                f"median of {e['rounds']}, {e['clock']} time)"
+            )
+    vector = result.get("vector")
+    if vector:
+        lines.append("")
+        lines.append(f"vector envs ({vector['env_id']}, random actions, autoresets included)")
+        for name, v in vector["results"].items():
+            ratio = v["ratio_to_raw"]
+            lines.append(
+                f"  {name:8s} {_fmt(v['env_steps_per_s']):>7s} env steps/s  "
+                f"{_fmt(v['physics_steps_per_s']):>8s} physics steps/s  "
+                f"ratio to one raw core {_fmt(ratio, 3) if ratio is not None else '-'}"
+            )
+    expert = result.get("expert")
+    if expert:
+        lines.append("")
+        lines.append(
+            f"expert predict ({expert['controller']}): "
+            f"median {expert['predict_us_median']:.1f} us, "
+            f"p95 {expert['predict_us_p95']:.1f} us, mean {expert['predict_us_mean']:.1f} us "
+            f"= {expert['predict_overhead']:.1%} of a mean env step "
+            f"({expert['env_step_us_mean']:.0f} us, {expert['steps']} steps)"
+        )
+    force = result.get("force_distribution")
+    if force is not None:
+        if not force.get("available"):
+            lines.append(f"force distribution solve: not available ({force.get('reason')})")
+        elif "error" in force:
+            lines.append(f"force distribution solve: failed ({force['error']})")
+        else:
+            lines.append(
+                f"force distribution solve: median {force['solve_us_median']:.0f} us, "
+                f"p95 {force['solve_us_p95']:.0f} us ({force['calls']} calls)"
+            )
+    grid = result.get("grid")
+    if grid:
+        lines.append(
+            f"evaluation grid ({grid['controller']}, {grid['episodes']} episodes): "
+            f"{grid['workers_1']['episodes_per_s']:.2f} episodes/s with 1 worker, "
+            f"{grid['workers_2']['episodes_per_s']:.2f} with 2: x{grid['speedup_2_workers']:.2f}"
+        )
+    if result["targets"]:
+        lines.append("")
+        lines.append("ratios against the targets")
+        for name, t in result["targets"].items():
+            if t["value"] is None:
+                continue
+            sign = ">=" if t["kind"] == "min" else "<="
+            verdict = "met" if t["met"] else "NOT met"
+            lines.append(f"  {name:36s} {t['value']:8.3f}  (target {sign} {t['target']}) {verdict}")
+    return "\n".join(lines) + "\n"
+
+
+def write_json(result: dict[str, Any], path: str | os.PathLike[str]) -> None:
+    """Write ``result`` as indented JSON (parents created)."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    found = run_perf(PerfConfig.quick(), progress=sys.stderr)
+    print(format_report(found), end="")

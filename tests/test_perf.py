@@ -1,0 +1,162 @@
+"""The speed benchmark and the fast paths of the step: behaviour only, never timings."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import palm_roll_env  # noqa: F401
+from benchmarks.cli import main
+from benchmarks.perf import (
+    JSON_KEYS,
+    TARGETS,
+    PerfConfig,
+    format_report,
+    measure_force_distribution,
+)
+from controllers.cycle_tracking import rotation_vector
+from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.vision import PoseEstimator, estimate_pose
+
+ENV_KEYS = {
+    "raw_physics_steps_per_s",
+    "unwrapped_physics_steps_per_s",
+    "make_physics_steps_per_s",
+    "unwrapped_ratio",
+    "make_ratio",
+    "real_time_factor_make",
+    "same_trajectory",
+    "frame_skip",
+    "env_steps",
+}
+
+
+def test_perf_command_writes_json_with_the_documented_keys(tmp_path: Path) -> None:
+    out = tmp_path / "perf.json"
+    argv = ["perf", "--quick", "--quiet", "--out", str(out), "--envs", "PalmRoll-v0"]
+    argv += ["--sections", "envs", "expert", "force", "--controller", "expert-impact"]
+    assert main(argv) == 0
+    result = json.loads(out.read_text())
+    assert tuple(result) == JSON_KEYS
+    env = result["envs"]["PalmRoll-v0"]
+    assert set(env) >= ENV_KEYS
+    assert env["same_trajectory"] is True  # the raw replay is the env's own trajectory
+    assert env["frame_skip"] == 10
+    assert env["raw_physics_steps_per_s"] > 0 and env["make_ratio"] > 0
+    expert = result["expert"]
+    assert {"predict_us_median", "predict_us_p95", "predict_overhead"} <= set(expert)
+    assert "available" in result["force_distribution"]
+    assert set(result["ratios"]) == {
+        "PalmRoll-v0/unwrapped",
+        "PalmRoll-v0/make",
+        "PalmRoll-v0/real_time_factor_make",
+        "expert/predict_overhead",
+    }
+    for name, target in result["targets"].items():
+        assert name in TARGETS
+        assert set(target) == {"value", "target", "kind", "met"}
+
+
+def test_perf_vector_and_grid_sections_run(tmp_path: Path) -> None:
+    out = tmp_path / "perf.json"
+    argv = ["perf", "--quick", "--quiet", "--out", str(out), "--sections", "vector", "grid"]
+    assert main([*argv, "--controller", "expert-impact"]) == 0
+    result = json.loads(out.read_text())
+    assert set(result["vector"]["results"]) == {"sync_1", "sync_2", "async_1", "async_2"}
+    grid = result["grid"]
+    assert grid["workers_1"]["episodes_per_s"] > 0 and grid["workers_2"]["episodes_per_s"] > 0
+    assert "grid/speedup_2_workers" in result["ratios"]
+
+
+def test_a_missing_force_solver_is_reported_not_available(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "controllers.force_distribution", None)
+    found = measure_force_distribution(PerfConfig.quick())
+    assert found["available"] is False
+    report = format_report(
+        {
+            "machine": {
+                "processor": "x",
+                "cpu_count": 1,
+                "python": "3",
+                "mujoco": "m",
+                "numpy": "n",
+            },
+            "envs": {},
+            "force_distribution": found,
+            "targets": {},
+        }
+    )
+    assert "not available" in report
+
+
+def test_perf_refuses_an_unknown_controller(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["perf", "--quick", "--controller", "nobody"]) == 2
+    assert "nobody" in capsys.readouterr().err
+
+
+# --- the fast paths compute exactly what the plain formulas compute ---------------------------
+def _scipy_pose(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p_mean, q_mean = p.mean(axis=0), q.mean(axis=0)
+    rotation, _ = Rotation.align_vectors(q - q_mean, p - p_mean)
+    rot = rotation.as_matrix()
+    return q_mean - rot @ p_mean, rot
+
+
+def test_the_pose_fit_is_bit_for_bit_scipys_kabsch() -> None:
+    rng = np.random.default_rng(0)
+    for i in range(300):
+        p = rng.normal(size=(3 + i % 4, 3)) * 0.03
+        turn = Rotation.random(random_state=i).as_matrix()
+        q = p @ turn.T + rng.normal(size=3) + rng.normal(size=p.shape) * 0.001 * (i % 3)
+        expected = _scipy_pose(p, q)
+        for got in (estimate_pose(p, q), PoseEstimator(p).pose(q)):
+            assert got[0].tobytes() == expected[0].tobytes()
+            assert got[1].tobytes() == expected[1].tobytes()
+        assert PoseEstimator(p).rotation(q).tobytes() == expected[1].tobytes()
+
+
+def test_the_pose_fit_keeps_scipys_warning_and_errors() -> None:
+    line = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    with pytest.warns(UserWarning, match="not uniquely"):
+        estimate_pose(line, line + 1.0)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        PoseEstimator(line + np.eye(3)).pose(np.full((3, 3), np.nan))
+
+
+def test_rotation_vector_is_bit_for_bit_scipys() -> None:
+    rng = np.random.default_rng(1)
+    for i in range(300):
+        a = Rotation.random(random_state=rng).as_matrix()
+        b = a @ Rotation.from_rotvec(rng.normal(size=3) * 10.0 ** -(i % 7)).as_matrix()
+        matrix = b @ a.T
+        if i % 10 == 0:
+            matrix = matrix + rng.normal(size=(3, 3)) * 1e-8  # SciPy re-orthogonalises
+        expected = Rotation.from_matrix(matrix).as_rotvec()
+        assert rotation_vector(matrix).tobytes() == expected.tobytes()
+
+
+def test_the_observation_layout_is_unchanged() -> None:
+    layout = ObservationLayout(3)
+    names = ["vision", "hand_qpos", "hand_qvel", "arm_qpos", "palm_pos", "palm_quat"]
+    assert list(layout.blocks) == names
+    assert layout.size == 70
+    layout.blocks["vision"] = slice(0, 1)  # a copy: the layout does not change
+    assert layout.blocks["vision"] == slice(0, 9)
+
+
+def test_the_step_reuses_no_array_it_returns() -> None:
+    env = gym.make("PalmRoll-v0")
+    env.reset(seed=0)
+    obs, _, _, _, info2 = env.step(env.unwrapped.tilt_action(0.0))
+    obs2, _, _, _, info3 = env.step(env.unwrapped.tilt_action(0.0))
+    for key in obs:
+        assert not np.shares_memory(obs[key], obs2[key])
+    assert not np.shares_memory(info2["object_pos"], info3["object_pos"])
+    assert not np.shares_memory(info2["object_velocity"], info3["object_velocity"])
+    env.close()
