@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from benchmarks import soak
 from benchmarks.evaluate import EpisodeError, run_grid
 from benchmarks.fig7 import fig7
 from benchmarks.grid import (
@@ -120,6 +121,11 @@ def _build_parser() -> _Parser:
     )
     ev.add_argument("--csv", type=Path, metavar="FILE", help="CSV results as well")
     ev.add_argument("--quiet", action="store_true", help="no progress line")
+    ev.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the grid in --out (or --csv): skip the episodes already there",
+    )
 
     rep = commands.add_parser("report", help="markdown success table of a results file")
     rep.add_argument("--results", type=Path, required=True, metavar="FILE", help=".jsonl or .csv")
@@ -163,6 +169,7 @@ def _build_parser() -> _Parser:
         help="clock of the one-process timings: this thread's CPU time (default) or wall time",
     )
     perf.add_argument("--quiet", action="store_true", help="no progress lines")
+    soak.add_parser(commands)
     return parser
 
 
@@ -224,6 +231,7 @@ def _evaluate(args: argparse.Namespace) -> None:
         jsonl=out,
         csv_path=args.csv,
         progress=None if args.quiet else sys.stderr,
+        resume=args.resume,
     )
     print(success_table(rows), end="")
     written = [str(p) for p in (out, args.csv) if p is not None]
@@ -285,7 +293,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)
-        commands = {"evaluate": _evaluate, "report": _report, "fig7": _fig7, "perf": _perf}
+        commands = {
+            "evaluate": _evaluate,
+            "report": _report,
+            "fig7": _fig7,
+            "perf": _perf,
+            "soak": soak.run,
+        }
         commands[args.command](args)
     except UsageError as exc:
         print(exc, file=sys.stderr)

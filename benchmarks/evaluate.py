@@ -20,24 +20,42 @@ time_to_success     simulated time (s) when success was declared (at-rest time i
 final_face          ``info["resting_face"]`` of the last step
 faces_rolled        net faces rolled in rolling order, counted step by step (backward: minus)
 overshoot           faces_rolled - faces: + overshot, - fell short, 0 on target
-end_reason          "success", "dropped", "sim_unstable" or "truncated"
+end_reason          "sim_unstable", "success", "dropped" or "truncated" (first that applies)
+sim_unstable        the simulation diverged (``info["sim_unstable"]`` on some step): never a success
 wall_seconds        wall-clock time of the episode (the only column that is not reproducible)
 ==================  =============================================================================
 
 :func:`run_grid` runs every episode of a grid, in a process pool when ``workers > 1`` (each
-worker builds its own environments and keeps one per cell), writing each row to JSON lines
-and/or CSV as it finishes. The same (cell, seed) gives the same row, wall time aside.
+worker builds its own environments and keeps the last few it used, one per cell), writing each
+row to JSON lines and/or CSV as it finishes. The same (cell, seed) gives the same row, wall
+time aside.
+
+Results files are durable: each row is written, flushed and ``os.fsync``-ed as its episode
+finishes, so a run killed at any moment loses at most the episodes in flight and leaves a
+readable file (at worst with an incomplete last line). ``run_grid(..., resume=True)`` (the
+CLI's ``--resume``) reads the file back (:func:`read_results`), drops an incomplete last line
+with a note on stderr, refuses a corrupt file or one of another grid with a ValueError, skips
+the (cell, seed) episodes it holds and appends the others. An episode is identified by every
+column except the outcomes (:data:`OUTCOME_COLUMNS`).
+
+``python -m benchmarks.evaluate_cmd [evaluate options] [--resume]`` is the CLI's ``evaluate``
+with ``--resume`` (:func:`main`).
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import csv
+import dataclasses
+import io
 import json
 import math
 import multiprocessing
 import os
 import sys
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import ExitStack
 from pathlib import Path
@@ -53,10 +71,14 @@ from palm_roll_env.prism import PrismSpec
 __all__ = [
     "END_REASONS",
     "KWARG_COLUMNS",
+    "OUTCOME_COLUMNS",
     "ROW_COLUMNS",
     "EpisodeError",
     "Progress",
+    "episode_key",
+    "main",
     "make_env",
+    "read_results",
     "row_columns",
     "run_episode",
     "run_grid",
@@ -87,9 +109,26 @@ ROW_COLUMNS: tuple[str, ...] = (
     "faces_rolled",
     "overshoot",
     "end_reason",
+    "sim_unstable",
     "wall_seconds",
 )
 END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated")
+#: The columns that are outcomes of an episode; the others identify it (cell and seed).
+OUTCOME_COLUMNS: frozenset[str] = frozenset(
+    {
+        "success",
+        "steps",
+        "time_to_success",
+        "final_face",
+        "faces_rolled",
+        "overshoot",
+        "end_reason",
+        "sim_unstable",
+        "wall_seconds",
+    }
+)
+#: Workers keep at most this many environments (the most recently used cells).
+ENV_CACHE_SIZE = 4
 
 
 class EpisodeError(RuntimeError):
@@ -115,7 +154,9 @@ def _plain(value: Any) -> Any:
     """A JSON-ready form of an env keyword value."""
     if isinstance(value, PrismSpec):
         return value.name or "custom"
-    if isinstance(value, tuple):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
@@ -157,7 +198,8 @@ def run_episode(
         n_faces = env.unwrapped.simulated_prism.n_faces  # type: ignore[attr-defined]
         face = int(info["resting_face"])
         rolled, steps = 0, 0
-        terminated = truncated = False
+        unstable = bool(info.get("sim_unstable", False))
+        terminated = truncated = unstable
         success_time: float | None = None
         while not (terminated or truncated):
             action, _ = policy.predict(obs, None, np.array([steps == 0]), deterministic=True)
@@ -166,15 +208,17 @@ def run_episode(
             new_face = int(info["resting_face"])
             rolled += _face_step(face, new_face, n_faces)
             face = new_face
+            unstable = unstable or bool(info.get("sim_unstable", False))
             if on_step is not None:
                 on_step(info)
-        success = bool(info["is_success"])
+        # A diverged simulation is a failure whatever else the info says.
+        success = bool(info["is_success"]) and not unstable
         if success:
             success_time = float(info["time"])
-        if success:
-            reason = "success"
-        elif info["sim_unstable"]:
+        if unstable:
             reason = "sim_unstable"
+        elif success:
+            reason = "success"
         elif info["dropped"]:
             reason = "dropped"
         else:
@@ -183,14 +227,8 @@ def run_episode(
     finally:
         if own:
             env.close()
-    kwargs = cell.kwargs
-    row: dict[str, Any] = {"controller": cell.controller, "env_id": cell.env_id}
-    row.update({name: _plain(kwargs.get(name)) for name in KWARG_COLUMNS})
-    row.update({name: _plain(v) for name, v in kwargs.items() if name not in KWARG_COLUMNS})
+    row = _identity(cell, seed)
     row.update(
-        faces=cell.faces,
-        max_episode_steps=cell.max_episode_steps,
-        seed=int(seed),
         success=success,
         steps=steps,
         time_to_success=success_time,
@@ -198,24 +236,66 @@ def run_episode(
         faces_rolled=rolled,
         overshoot=rolled - cell.faces,
         end_reason=reason,
+        sim_unstable=unstable,
         wall_seconds=round(wall, 4),
     )
     return row
 
 
+def _identity(cell: Cell, seed: int) -> dict[str, Any]:
+    """The identifying columns of the row of (cell, seed), in row order."""
+    kwargs = cell.kwargs
+    row: dict[str, Any] = {"controller": cell.controller, "env_id": cell.env_id}
+    row.update({name: _plain(kwargs.get(name)) for name in KWARG_COLUMNS})
+    row.update({name: _plain(v) for name, v in kwargs.items() if name not in KWARG_COLUMNS})
+    row.update(faces=cell.faces, max_episode_steps=cell.max_episode_steps, seed=int(seed))
+    return row
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, default=repr)
+
+
+def episode_key(row: dict[str, Any]) -> str:
+    """The identity of a row's episode: its columns except :data:`OUTCOME_COLUMNS`, as JSON."""
+    return json.dumps(
+        {k: v for k, v in row.items() if k not in OUTCOME_COLUMNS}, sort_keys=True, default=repr
+    )
+
+
+def _task_key(cell: Cell, seed: int) -> str:
+    # Through JSON and back, so that it compares equal to the key of the row read from a file.
+    return episode_key(json.loads(_dumps(_identity(cell, seed))))
+
+
 # --- the pool -------------------------------------------------------------------------------
-#: Per-process environment cache of the workers: cell -> env.
-_ENVS: dict[Cell, gym.Env[Any, Any]] = {}
+#: Per-process environment cache of the workers: cell -> env, least recently used first,
+#: at most ENV_CACHE_SIZE of them (the others are closed, so long grids do not grow memory).
+_ENVS: OrderedDict[Cell, gym.Env[Any, Any]] = OrderedDict()
+
+
+def _cached_env(cell: Cell) -> gym.Env[Any, Any]:
+    env = _ENVS.get(cell)
+    if env is not None:
+        _ENVS.move_to_end(cell)
+        return env
+    while len(_ENVS) >= ENV_CACHE_SIZE:
+        _, old = _ENVS.popitem(last=False)
+        old.close()
+    env = _ENVS[cell] = make_env(cell)
+    return env
 
 
 def _cached_episode(task: tuple[Cell, int]) -> dict[str, Any]:
     cell, seed = task
-    env = _ENVS.get(cell)
-    if env is None:
-        env = _ENVS[cell] = make_env(cell)
     try:
+        env = _cached_env(cell)
         return run_episode(cell, seed, env=env)
     except Exception as exc:
+        broken = _ENVS.pop(cell, None)  # its state is unknown now: make a fresh one next time
+        if broken is not None:
+            with contextlib.suppress(Exception):  # closing a broken env is best effort
+                broken.close()
         raise EpisodeError(
             f"episode {cell.controller} {cell.env_id} {cell.kwargs} seed {seed} failed: "
             f"{type(exc).__name__}: {exc}"
@@ -269,8 +349,9 @@ def _csv_value(value: Any) -> Any:
     return value
 
 
-def _iter_rows(grid: Grid, workers: int, start_method: str | None) -> Iterator[dict[str, Any]]:
-    tasks = grid.episodes()
+def _iter_rows(
+    tasks: list[tuple[Cell, int]], workers: int, start_method: str | None, seeds: int
+) -> Iterator[dict[str, Any]]:
     if workers == 1:
         try:
             for task in tasks:
@@ -281,9 +362,188 @@ def _iter_rows(grid: Grid, workers: int, start_method: str | None) -> Iterator[d
     method = start_method or ("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
     context = multiprocessing.get_context(method)
     # Cell-major order keeps a worker on one cell for a while, so its cached env is reused.
-    chunk = max(1, min(len(grid.seeds), len(tasks) // (4 * workers) or 1))
+    chunk = max(1, min(seeds, len(tasks) // (4 * workers) or 1))
     with context.Pool(workers) as pool:
         yield from pool.imap_unordered(_cached_episode, tasks, chunksize=chunk)
+
+
+# --- results files ----------------------------------------------------------------------------
+def _note(message: str) -> None:
+    print(f"note: {message}", file=sys.stderr, flush=True)
+
+
+def _check_row(row: Any, where: str) -> dict[str, Any]:
+    if not isinstance(row, dict):
+        raise ValueError(
+            f"{where} is not a results row: a JSON object with the columns of "
+            f"benchmarks.evaluate.ROW_COLUMNS was expected, got {type(row).__name__}"
+        )
+    missing = [c for c in ROW_COLUMNS if c not in row]
+    if missing:
+        shown = ", ".join(missing[:4]) + (", ..." if len(missing) > 4 else "")
+        raise ValueError(
+            f"{where} is not a results row of this version: it lacks the columns "
+            f"{shown} ({len(missing)} of {len(ROW_COLUMNS)}; a foreign file, or one written "
+            "by another version)"
+        )
+    if not isinstance(row["controller"], str) or not isinstance(row["success"], bool):
+        raise ValueError(f"{where}: 'controller' must be a string and 'success' true or false")
+    seed = row["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"{where}: 'seed' must be an integer >= 0, got {seed!r}")
+    return row
+
+
+def _read_jsonl(path: Path) -> tuple[list[dict[str, Any]], int]:
+    """Rows of a JSON-lines results file and the byte length of its complete part."""
+    data = path.read_bytes()
+    rows: list[dict[str, Any]] = []
+    offset = 0
+    lines = data.split(b"\n")
+    for number, raw in enumerate(lines, 1):
+        last = number == len(lines)
+        if last and not raw:
+            break  # the file ends with a newline
+        where = f"{path}:{number}"
+        try:
+            text = raw.decode("utf-8")
+            row = json.loads(text) if text.strip() else None
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            if last:  # no newline after it: the write of this row was cut short
+                _note(
+                    f"{where}: dropped an incomplete last line ({len(raw)} bytes; a run cut "
+                    "short while writing it)"
+                )
+                break
+            raise ValueError(f"{where} is not a JSON line ({exc}); not a results file?") from None
+        if row is not None:
+            rows.append(_check_row(row, where))
+        offset += len(raw) + (0 if last else 1)
+    return rows, offset
+
+
+def _read_csv(path: Path) -> tuple[list[dict[str, Any]], int]:
+    from benchmarks.report import _csv_value
+
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not a text (CSV) results file: {exc}") from None
+    keep = len(text)
+    if text and not text.endswith("\n"):
+        cut = text.rfind("\n") + 1
+        if cut > 0:
+            _note(f"{path}: dropped an incomplete last line (a run cut short while writing it)")
+            keep = cut
+    reader = csv.reader(io.StringIO(text[:keep], newline=""))
+    try:
+        records = list(reader)
+    except csv.Error as exc:
+        raise ValueError(f"{path} is not a CSV results file: {exc}") from None
+    if not records:
+        return [], 0
+    header = records[0]
+    missing = [c for c in ROW_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(
+            f"{path}:1 is not the header of a results file of this version: it lacks the "
+            f"columns {', '.join(missing)}"
+        )
+    rows = []
+    for number, record in enumerate(records[1:], 2):
+        if len(record) != len(header):
+            raise ValueError(
+                f"{path}:{number} has {len(record)} fields; the header has {len(header)}"
+            )
+        row = {k: _csv_value(v) for k, v in zip(header, record, strict=True)}
+        rows.append(_check_row(row, f"{path}:{number}"))
+    return rows, len(text[:keep].encode("utf-8"))
+
+
+def read_results(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The rows of a results file written by :func:`run_grid` (``.jsonl`` or ``.csv``).
+
+    Every row must be an object with the columns of :data:`ROW_COLUMNS`; an incomplete last
+    line (a run killed while writing it) is dropped with a note on stderr.
+
+    Raises:
+        ValueError: the file is missing, corrupt, or not a results file of this version; the
+            message names the file and line.
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"results file {str(file)!r} does not exist")
+    return _read_results(file)[0]
+
+
+def _read_results(file: Path) -> tuple[list[dict[str, Any]], int]:
+    if file.suffix.lower() == ".csv":
+        return _read_csv(file)
+    return _read_jsonl(file)
+
+
+def _ends_with_newline(path: Path) -> bool:
+    with open(path, "rb") as handle:
+        handle.seek(-1, os.SEEK_END)
+        return handle.read(1) == b"\n"
+
+
+def _sync(handle: IO[str]) -> None:
+    handle.flush()
+    os.fsync(handle.fileno())
+
+
+def _sync_dir(path: Path) -> None:
+    """Make the file's directory entry durable too (best effort: not every OS can)."""
+    try:
+        fd = os.open(path.parent, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _resume_rows(
+    grid: Grid, jsonl: Path | None, csv_file: Path | None
+) -> tuple[list[dict[str, Any]], set[str], Path | None, int]:
+    """The rows already finished: (rows, their keys, the file read, its complete length)."""
+    source = jsonl if jsonl is not None else csv_file
+    if source is None:
+        raise ValueError("resume needs a results file: give jsonl (--out) or csv_path (--csv)")
+    if not source.exists():
+        return [], set(), None, 0
+    if not source.is_file():
+        raise ValueError(f"results file {str(source)!r} is not a file")
+    rows, length = _read_results(source)
+    wanted = {_task_key(cell, seed) for cell, seed in grid.episodes()}
+    kept: list[dict[str, Any]] = []
+    keys: set[str] = set()
+    foreign = 0
+    for row in rows:
+        key = episode_key(row)
+        if key not in wanted:
+            foreign += 1
+            if foreign == 1:
+                first = row
+            continue
+        if key in keys:
+            continue
+        keys.add(key)
+        kept.append(row)
+    if foreign:
+        raise ValueError(
+            f"{source} holds {foreign} episode(s) that are not in this grid (first: "
+            f"{first['controller']} {first.get('prism')} seed {first['seed']}); resume with the "
+            "grid options that wrote it, or write to another file"
+        )
+    if len(kept) < len(rows):
+        _note(f"{source}: {len(rows) - len(kept)} duplicate row(s) ignored")
+    return kept, keys, source, length
 
 
 def run_grid(
@@ -294,40 +554,139 @@ def run_grid(
     csv_path: str | os.PathLike[str] | None = None,
     progress: IO[str] | None = sys.stderr,
     start_method: str | None = None,
+    resume: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every episode of ``grid``; the rows in the order they finished.
 
     Args:
         grid: The cells and seeds.
         workers: Processes (1 runs in this process).
-        jsonl: Write each row as a JSON line here as it finishes (the file is overwritten).
+        jsonl: Write each row as a JSON line here as it finishes (flushed and synced; the file
+            is overwritten unless ``resume``).
         csv_path: Write each row to this CSV file too (header :func:`row_columns`).
         progress: Stream of the progress line; None for silence.
         start_method: multiprocessing start method; default ``"fork"`` where available.
+        resume: Continue the run in ``jsonl`` (or ``csv_path`` when there is no ``jsonl``):
+            skip the (cell, seed) episodes it already holds, append the others. The rows
+            returned are the file's, then the new ones. A missing file starts afresh.
+
+    Raises:
+        ValueError: bad arguments; with ``resume``, a corrupt file or one of another grid.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers={workers!r} must be an integer >= 1")
-    workers = min(workers, len(grid))
+    if not isinstance(resume, bool):
+        raise ValueError(f"resume={resume!r} must be True or False")
+    if not isinstance(grid, Grid):
+        raise ValueError(f"grid={grid!r} is not a benchmarks.grid.Grid")
+    json_file = None if jsonl is None else Path(jsonl)
+    csv_file = None if csv_path is None else Path(csv_path)
+    if json_file is not None and csv_file is not None and json_file.resolve() == csv_file.resolve():
+        raise ValueError(f"the JSON-lines and CSV results files are the same file: {json_file}")
     columns = row_columns(grid.kwarg_names())
     rows: list[dict[str, Any]] = []
-    meter = Progress(len(grid), progress)
+    tasks = grid.episodes()
+    source: Path | None = None
+    length = 0
+    if resume:
+        rows, finished, source, length = _resume_rows(grid, json_file, csv_file)
+        tasks = [(c, s) for c, s in tasks if _task_key(c, s) not in finished]
+        if rows:
+            _note(
+                f"resuming: {len(rows)} of {len(grid)} episodes are in {source}; "
+                f"running the other {len(tasks)}"
+            )
+    meter = Progress(len(tasks), progress)
     with ExitStack() as stack:
         out_json = out_csv = None
-        if jsonl is not None:
-            Path(jsonl).parent.mkdir(parents=True, exist_ok=True)
-            out_json = stack.enter_context(open(jsonl, "w", encoding="utf-8"))
-        if csv_path is not None:
-            Path(csv_path).parent.mkdir(parents=True, exist_ok=True)
-            handle = stack.enter_context(open(csv_path, "w", encoding="utf-8", newline=""))
-            out_csv = (handle, csv.DictWriter(handle, fieldnames=columns))
+        if json_file is not None:
+            json_file.parent.mkdir(parents=True, exist_ok=True)
+            if source == json_file:
+                os.truncate(json_file, length)  # drop an incomplete last line
+                out_json = stack.enter_context(open(json_file, "a", encoding="utf-8"))
+                if length and not _ends_with_newline(json_file):
+                    out_json.write("\n")  # a complete last row that lost only its newline
+            else:
+                out_json = stack.enter_context(open(json_file, "w", encoding="utf-8"))
+                for row in rows:  # resuming from the CSV: the JSON lines mirror it
+                    out_json.write(_dumps(row) + "\n")
+            _sync(out_json)
+            _sync_dir(json_file)
+        if csv_file is not None:
+            csv_file.parent.mkdir(parents=True, exist_ok=True)
+            # Written afresh from the rows kept (the CSV mirrors the JSON lines when resuming).
+            handle = stack.enter_context(open(csv_file, "w", encoding="utf-8", newline=""))
+            out_csv = (handle, csv.DictWriter(handle, fieldnames=columns, extrasaction="ignore"))
             out_csv[1].writeheader()
-        for row in _iter_rows(grid, workers, start_method):
+            for row in rows:
+                out_csv[1].writerow({k: _csv_value(row.get(k)) for k in columns})
+            _sync(handle)
+            _sync_dir(csv_file)
+        for row in _iter_rows(tasks, workers, start_method, len(grid.seeds)) if tasks else ():
             rows.append(row)
             if out_json is not None:
-                out_json.write(json.dumps(row) + "\n")
-                out_json.flush()
+                out_json.write(_dumps(row) + "\n")
+                _sync(out_json)
             if out_csv is not None:
                 out_csv[1].writerow({k: _csv_value(row.get(k)) for k in columns})
-                out_csv[0].flush()
+                _sync(out_csv[0])
             meter.update(row)
     return rows
+
+
+# --- python -m benchmarks.evaluate_cmd ----------------------------------------------------------
+def _parser() -> argparse.ArgumentParser:
+    """The CLI's ``evaluate`` parser, with ``--resume`` when the CLI does not have it yet."""
+    from benchmarks import cli
+
+    parser = cli._build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    evaluate = commands.choices["evaluate"]
+    if not any("--resume" in action.option_strings for action in evaluate._actions):
+        evaluate.add_argument(
+            "--resume",
+            action="store_true",
+            help="continue the grid in --out (or --csv): skip the episodes already there",
+        )
+    evaluate.prog = "python -m benchmarks.evaluate_cmd"
+    return evaluate
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m benchmarks.evaluate_cmd``: the CLI's ``evaluate`` with ``--resume``."""
+    from benchmarks import cli
+    from benchmarks.report import success_table
+
+    try:
+        args = _parser().parse_args(sys.argv[1:] if argv is None else list(argv))
+        grid = cli._grid(args)
+        out = args.out if args.out is not None or args.csv is not None else Path("results.jsonl")
+        rows = run_grid(
+            grid,
+            args.workers,
+            jsonl=out,
+            csv_path=args.csv,
+            progress=None if args.quiet else sys.stderr,
+            resume=args.resume,
+        )
+        if rows:
+            print(success_table(rows), end="")
+        written = [str(p) for p in (out, args.csv) if p is not None]
+        print(f"{len(rows)} episodes in {' and '.join(written)}", file=sys.stderr)
+    except cli.UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"{cli.PROG} evaluate: error: {exc}", file=sys.stderr)
+        return 2
+    except (EpisodeError, OSError) as exc:
+        print(f"{cli.PROG} evaluate: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{cli.PROG} evaluate: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

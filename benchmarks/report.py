@@ -41,6 +41,7 @@ _OUTCOMES = frozenset(
         "faces_rolled",
         "overshoot",
         "end_reason",
+        "sim_unstable",
         "wall_seconds",
     }
 )

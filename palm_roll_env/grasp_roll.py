@@ -58,8 +58,8 @@ class GraspRollEnv(RollEnv):
 
     ## Episode End
 
-    Termination: success as in PalmRoll-v0 (at rest on ``target_face``, touching the hand and
-    not the table);
+    Termination: success as in PalmRoll-v0 (at rest on ``target_face``, resting on the palm
+    side of the hand, released: an object still held by the fingers does not count);
     failure when the object touches the floor, is still touching the table after 10 s, or
     its centre of mass is more than 0.35 m from the palm centre (``info["dropped"]``); or when
     the simulation diverges (``info["sim_unstable"]``). Truncation: 2000 steps (20 s).

@@ -118,7 +118,10 @@ class PalmRollEnv(RollEnv):
     Termination:
 
     1. success -- the object is at rest (centre-of-mass speed < 0.01 m/s and angular speed <
-       0.2 rad/s for 0.2 s) on ``target_face``, touching the hand (palm or fingers) and not the table (``info["is_success"]``);
+       0.2 rad/s for 0.2 s) on ``target_face``, resting on the hand: supported from below by
+       the palm or the straight fingers only (no hand contact more than 5 mm above the palm
+       plane, so an object held by the fingers does not count), and not touching the table
+       (``info["is_success"]``);
     2. failure -- the object is lost: it touches the table or the floor, or its centre of
        mass is more than 0.15 m from the palm centre (``info["dropped"]``);
     3. failure -- the simulation diverged (``info["sim_unstable"]``); the last healthy
@@ -130,8 +133,9 @@ class PalmRollEnv(RollEnv):
 
     True state for evaluation: ``object_pos``, ``object_quat`` (w, x, y, z), ``object_velocity``
     (linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
-    (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (touching the hand, not the table), ``at_rest``, ``dropped``,
-    ``sim_unstable``, ``is_success``, ``time`` (s), and the reward terms.
+    (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (resting on the hand as in success 1), ``at_rest``, ``dropped``,
+    ``sim_unstable``, ``is_success``, ``time`` (s), ``perturbation_force`` (N, world; zeros
+    without ``perturbation``), and the reward terms.
 
     ## Arguments
 
@@ -157,6 +161,7 @@ class PalmRollEnv(RollEnv):
     | `render_mode`      | str or None              | None     | "rgb_array" or "human" |
     | `width`, `height`  | int                      | 640, 480 | rendered image size |
     | `camera`           | str                      | "side"   | "side" (along hand x) or "overview" |
+    | `perturbation`     | Perturbation, dict or None | None   | random force pulses on the object (`palm_roll_env.perturbation`); `info["perturbation_force"]` is the force (N, world) applied during the step |
 
     ## Version History
 

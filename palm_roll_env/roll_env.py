@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.constants import ARM_JOINTS, CAMERAS
 from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.perturbation import Perturbation, PerturbationProcess
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
@@ -123,6 +124,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         width: int = 640,
         height: int = 480,
         camera: str = "side",
+        perturbation: Perturbation | Mapping[str, Any] | None = None,
     ) -> None:
         EzPickle.__init__(
             self,
@@ -147,6 +149,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             width=width,
             height=height,
             camera=camera,
+            perturbation=perturbation,
         )
         base = self._resolve_prism(prism)
         changes: dict[str, Any] = {}
@@ -219,6 +222,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if camera not in CAMERAS:
             raise ValueError(f"camera={camera!r} is not allowed; choose one of {CAMERAS}")
         self.camera = camera
+        #: Random force pulses on the object (None: none); see palm_roll_env.perturbation.
+        self.perturbation = Perturbation.from_any(perturbation)
 
         self.sim = HandSim(self._base_prism, self.shape_variation)
         self.sensor = VisionSensor(
@@ -229,6 +234,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._prism = self._base_prism
         self._object_model = self._snapshot_object_model()
         self._tilt_step = self.max_tilt_rate * self.dt
+        self._perturber = (
+            None if self.perturbation is None else PerturbationProcess(self.perturbation, self.dt)
+        )
+        self._perturbation_force = np.zeros(3)
         self._ctrl_mid = 0.5 * (self.sim.ctrl_low + self.sim.ctrl_high)
         self._ctrl_half = 0.5 * (self.sim.ctrl_high - self.sim.ctrl_low)
         self._target_angle = self._base_prism.resting_orientation(self.target_face)
@@ -401,6 +410,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._rest_steps = 0
         self._steps = 0
         self._warnings_seen = self._divergence_count()
+        if self._perturber is not None:
+            self._perturber.reset()  # reset_palm_up cleared xfrc_applied
+        self._perturbation_force = np.zeros(3)
         obs = self._get_obs()
         self._last_obs = obs
         info = self._get_info(obs, unstable=False, dropped=False)
@@ -420,6 +432,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             )
         self._apply_action(a)
         sim = self.sim
+        if self._perturber is not None:
+            self._perturbation_force = self._perturber.apply(
+                sim.data, sim.object_body, self.np_random
+            )
         sim.step(self.frame_skip)
         self._steps += 1
         unstable = self._diverged()
@@ -579,8 +595,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         speed = math.sqrt(speed_sq)
         spin = math.sqrt(angular.dot(angular))
         face = sim.resting_face()
-        contacts, on_table, on_floor = sim._contact_summary()
-        on_hand = contacts > 0 and not (on_table or on_floor)
+        contacts, on_table, on_floor, held = sim._contact_summary()
+        # Resting on the hand: supported from below by the palm or the straight fingers only,
+        # not held by a finger from the side, not touching the table.
+        on_hand = contacts > 0 and not (held or on_table or on_floor)
         resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED
         self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
         at_rest = self._rest_steps * self.dt >= AT_REST_TIME
@@ -612,6 +630,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "sim_unstable": bool(unstable),
             "is_success": success,
             "time": float(sim.data.time),
+            "perturbation_force": self._perturbation_force.copy(),
         }
         if self._plain_reward:
             info.update(self._scalar_reward_terms(obs["achieved_goal"], bool(dropped)))
@@ -707,6 +726,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 "tilt_target": self._tilt_target,
                 "hold_ctrl": self._hold_ctrl.copy(),
                 "warnings_seen": self._warnings_seen,
+                "perturbation": (None if self._perturber is None else self._perturber.get_state()),
+                "perturbation_force": self._perturbation_force.copy(),
             }
         return state
 
@@ -737,3 +758,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._tilt_target = episode["tilt_target"]
         self._hold_ctrl = episode["hold_ctrl"]
         self._warnings_seen = episode["warnings_seen"]
+        if self._perturber is not None and episode.get("perturbation") is not None:
+            self._perturber.set_state(episode["perturbation"])
+        self._perturbation_force = np.array(episode.get("perturbation_force", np.zeros(3)))

@@ -86,7 +86,7 @@ def test_palm_preset_holds_the_paper_cases_at_every_mass() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"controllers": ["ppo"]}, "controller 'ppo' is unknown"),
+        ({"controllers": ["bogus"]}, "controller 'bogus' is unknown"),
         ({"prisms": ["ball"]}, "prism 'ball' is unknown"),
         ({"faces": [4]}, "give 1 to 3"),
         ({"masses": [-0.1]}, "give numbers > 0"),
