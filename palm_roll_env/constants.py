@@ -36,6 +36,7 @@ __all__ = [
     "PALM_GEOM",
     "PALM_LENGTH",
     "PALM_SITE",
+    "PALM_SURFACE_TOLERANCE",
     "PALM_THICKNESS",
     "PALM_WIDTH",
     "TABLE_GEOM",
@@ -140,6 +141,9 @@ PALM_SITE: Final[str] = "palm_center"
 #: Fingertip sites, one per finger, in FINGERS order.
 FINGERTIP_SITES: Final[tuple[str, ...]] = ("ff_tip", "mf_tip", "rf_tip", "lf_tip", "th_tip")
 
+#: A hand contact this far (m) above the palm plane touches the object from the side or from
+#: above (a grasp, a finger correction), not from below.
+PALM_SURFACE_TOLERANCE: Final[float] = 0.005
 #: Palm dimensions (m): knuckle to wrist, width, thickness.
 PALM_LENGTH: Final[float] = 0.099
 PALM_WIDTH: Final[float] = 0.084

@@ -28,6 +28,7 @@ from palm_roll_env.constants import (
     OBJECT_JOINT,
     PALM_GEOM,
     PALM_SITE,
+    PALM_SURFACE_TOLERANCE,
 )
 from palm_roll_env.poses import object_pose_on_palm, pose_to_qpos
 from palm_roll_env.prism import PrismSpec
@@ -259,19 +260,23 @@ class HandSim:
         other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])[touching]
         return other, self.data.contact.dist[:n][touching]
 
-    def _contact_summary(self) -> tuple[int, bool, bool]:
-        """(contacts with the hand, touches the table, touches the floor) of the object."""
+    def _contact_summary(self) -> tuple[int, bool, bool, bool]:
+        """Of the object: (contacts with the hand, touches the table, touches the floor, held).
+
+        Held: some hand contact lies more than :data:`PALM_SURFACE_TOLERANCE` above the palm
+        plane (hand y), i.e. a finger or the thumb touches it from the side or from above.
+        """
         memo = self._memo
         if memo is not None:
             found = memo.get("summary")
             if found is not None:
                 return found  # type: ignore[return-value]
-        hand = 0
+        hand: list[int] = []
         table = floor = False
         n = self.data.ncon
         if n:
             mine = self._object_geom_set
-            for g1, g2 in self.data.contact.geom[:n].tolist():
+            for i, (g1, g2) in enumerate(self.data.contact.geom[:n].tolist()):
                 if g1 in mine:
                     if g2 in mine:
                         continue
@@ -281,12 +286,18 @@ class HandSim:
                 else:
                     continue
                 if other in self._hand_geom_set:
-                    hand += 1
+                    hand.append(i)
                 elif other in self._table_geom_set:
                     table = True
                 elif other in self._floor_geom_set:
                     floor = True
-        summary = (hand, table, floor)
+        held = False
+        if hand:
+            palm_pos = self.data.site_xpos[self.palm_site]
+            normal = self.data.site_xmat[self.palm_site].reshape(3, 3)[:, 1]
+            heights = (self.data.contact.pos[hand] - palm_pos) @ normal
+            held = bool(heights.max() > PALM_SURFACE_TOLERANCE)
+        summary = (len(hand), table, floor, held)
         if memo is not None:
             memo["summary"] = summary
         return summary
@@ -297,7 +308,7 @@ class HandSim:
 
     def object_touches_world(self) -> tuple[bool, bool]:
         """Whether the object touches (the table, the floor)."""
-        _, table, floor = self._contact_summary()
+        _, table, floor, _ = self._contact_summary()
         return table, floor
 
     def object_touches_palm(self) -> bool:
