@@ -158,6 +158,13 @@ def _finite_scalar(value: float, name: str, *, positive: bool = False) -> float:
     return x
 
 
+#: Largest force (N) or torque (N*m) component accepted: beyond it the problem is no grasp of a
+#: hand-held object, and its squares overflow.
+MAX_WRENCH = 1e6
+#: Largest distance (m) of a contact from the centre of mass.
+MAX_LEVER = 10.0
+
+
 def _unit(vector: FloatArray, name: str) -> FloatArray:
     norm = float(np.linalg.norm(vector))
     if norm < 1e-12:
@@ -382,6 +389,17 @@ def solve_contact_forces(
     w = w.reshape(6)
     if not np.all(np.isfinite(w)):
         raise ValueError("wrench must be finite")
+    if np.max(np.abs(w)) > MAX_WRENCH:
+        raise ValueError(
+            f"wrench has a component of {np.max(np.abs(w)):.3g}; a hand exerts at most "
+            f"{MAX_WRENCH:g} N or N*m"
+        )
+    lever = float(np.max(np.abs(p - x)))  # max-norm first: no overflow in the squares
+    if lever > MAX_LEVER:
+        raise ValueError(
+            f"points lie up to {lever:.3g} m (per axis) from com; give contacts within "
+            f"{MAX_LEVER:g} m of it"
+        )
     friction = _finite_scalar(mu, "mu", positive=True)
     weight1 = _finite_scalar(w1, "w1")
     weight2 = _finite_scalar(w2, "w2")
