@@ -19,10 +19,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
-from benchmarks import soak
-from benchmarks.evaluate import EpisodeError, run_grid
+import benchmarks.baselines  # noqa: F401  (registers the "ppo" and "sac" controllers)
+from benchmarks import demo, record, soak, train
+from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
 from benchmarks.grid import (
     DEFAULT_ENV_ID,
@@ -36,6 +37,8 @@ from benchmarks.grid import (
     product_grid,
     seed_list,
 )
+from benchmarks.ray_backend import add_arguments as add_backend_arguments
+from benchmarks.ray_backend import run_grid_backend
 from benchmarks.report import success_table, write_report
 
 __all__ = ["main"]
@@ -116,6 +119,7 @@ def _build_parser() -> _Parser:
         "--max-steps", type=_count, metavar="N", help="episode step limit (the registered one)"
     )
     ev.add_argument("--workers", type=_count, default=1, metavar="N", help="processes (1)")
+    add_backend_arguments(ev)
     ev.add_argument(
         "--out", type=Path, metavar="FILE", help="JSON-lines results (default results.jsonl)"
     )
@@ -169,7 +173,8 @@ def _build_parser() -> _Parser:
         help="clock of the one-process timings: this thread's CPU time (default) or wall time",
     )
     perf.add_argument("--quiet", action="store_true", help="no progress lines")
-    soak.add_parser(commands)
+    for module in (soak, train, record, demo):
+        module.add_parser(commands)
     return parser
 
 
@@ -225,13 +230,17 @@ def _available(name: str) -> bool:
 def _evaluate(args: argparse.Namespace) -> None:
     grid = _grid(args)
     out = args.out if args.out is not None or args.csv is not None else Path("results.jsonl")
-    rows = run_grid(
-        grid,
-        args.workers,
-        jsonl=out,
-        csv_path=args.csv,
-        progress=None if args.quiet else sys.stderr,
-        resume=args.resume,
+    options: dict[str, Any] = {
+        "jsonl": out,
+        "csv_path": args.csv,
+        "progress": None if args.quiet else sys.stderr,
+    }
+    if args.resume:
+        if args.backend != "pool":
+            raise ValueError("--resume works with --backend pool only")
+        options["resume"] = True
+    rows = run_grid_backend(
+        grid, args.workers, backend=args.backend, ray_address=args.ray_address, **options
     )
     print(success_table(rows), end="")
     written = [str(p) for p in (out, args.csv) if p is not None]
@@ -300,6 +309,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "perf": _perf,
             "soak": soak.run,
         }
+        if hasattr(args, "func"):  # train, record, demo: run(args) -> exit status
+            return int(args.func(args))
         commands[args.command](args)
     except UsageError as exc:
         print(exc, file=sys.stderr)

@@ -138,6 +138,15 @@ def _expert_calibrated(env: gym.Env[Any, Any]) -> Policy:
     return PalmExpert(env, epsilon="calibrated", epsilon_value=value)
 
 
+def _full_expert(corrections: bool) -> PolicyFactory:
+    def factory(env: gym.Env[Any, Any]) -> Policy:
+        from controllers.expert_policy import ExpertPolicy
+
+        return ExpertPolicy(env, corrections=corrections)
+
+    return factory
+
+
 def _naive(env: gym.Env[Any, Any]) -> Policy:
     from controllers.palm_policies import NaiveTilt
 
@@ -160,6 +169,12 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     ),
     "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
     "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
+    "expert-grasp": ControllerSpec(
+        _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
+    ),
+    "expert-grasp-nocorr": ControllerSpec(
+        _full_expert(False), "ExpertPolicy with the finger corrections switched off"
+    ),
 }
 
 

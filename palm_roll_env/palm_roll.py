@@ -99,7 +99,9 @@ class PalmRollEnv(RollEnv):
     reproduces it from (achieved_goal, desired_goal, info) for hindsight relabelling. With
     delta the angle between the goals (rad, in [0, pi]):
 
-    - ``reward_distance`` = -delta / pi: dense progress of the roll toward the target face;
+    - ``reward_distance`` = -0.002 delta / pi: dense progress of the roll toward the target
+      face, small enough that a whole episode of it (at most 1 over 500 steps) costs less
+      than losing the object;
     - ``reward_success`` = 5 while delta < ``GOAL_TOLERANCE`` (0.35 rad) and the object is not lost;
     - ``reward_drop`` = -10 on the step the object is lost (``info["dropped"]``).
 

@@ -51,7 +51,11 @@ AT_REST_TIME = 0.2
 #: target face's.
 GOAL_TOLERANCE = 0.35
 #: Reward weights: distance term per step, success bonus per step, penalty for losing the object.
-DISTANCE_WEIGHT = 1.0
+# Losing the object must cost more than the distance term of a whole episode, or a learner
+# prefers dropping it to lying still: 0.002 per step is at most 1 over PalmRoll's 500 steps
+# and 4 over GraspRoll's 2000, against the drop's 10. (At 1.0 the first PPO and SAC
+# baselines learned to tip the cube off the palm at once.)
+DISTANCE_WEIGHT = 0.002
 SUCCESS_BONUS = 5.0
 DROP_PENALTY = 10.0
 #: MuJoCo warnings that mean the simulation diverged or was reset by MuJoCo itself.

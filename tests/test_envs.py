@@ -28,7 +28,7 @@ from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.constants import ARM_JOINTS
 from palm_roll_env.grasp_roll import GraspRollEnv
 from palm_roll_env.palm_roll import PalmRollEnv
-from palm_roll_env.roll_env import AT_REST_TIME, DROP_PENALTY, SUCCESS_BONUS
+from palm_roll_env.roll_env import AT_REST_TIME, DISTANCE_WEIGHT, DROP_PENALTY, SUCCESS_BONUS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TILT = ARM_JOINTS.index("mount_tilt")
@@ -809,7 +809,8 @@ def test_a_cube_on_a_flat_palm_never_succeeds_when_the_target_is_another_face(
         assert info["resting_face"] == 0
         assert not info["is_success"] and not terminated
         assert info["reward_success"] == 0.0
-        assert reward == pytest.approx(-1.0, abs=0.05)  # face 2 is half a turn away
+        # Face 2 is half a turn away: the whole distance weight.
+        assert reward == pytest.approx(-DISTANCE_WEIGHT, rel=0.05)
 
 
 def test_a_cube_resting_on_the_target_face_succeeds_after_the_rest_time(

@@ -1,0 +1,258 @@
+"""Record controller rollouts (the palm expert by default) as a Minari dataset.
+
+::
+
+    palm-roll-bench record --dataset-id palmroll/cube-expert-v0 --episodes 100 --seed 0
+    python -c "import minari; print(minari.load_dataset('palmroll/cube-expert-v0'))"
+
+:func:`record_expert_dataset` plays ``episodes`` episodes of the controller (made by
+:func:`benchmarks.grid.make_controller`, so any registered controller works) from resets with
+seeds ``seed, seed + 1, ...``, collects each into a Minari ``EpisodeBuffer`` and writes them with
+``minari.create_dataset_from_buffers`` under ``$MINARI_DATASETS_PATH`` (default
+``~/.minari/datasets``). Each episode keeps its reset seed (:func:`episode_seeds`), so
+``env.reset(seed=...)`` and the recorded actions replay it exactly: the simulator is
+deterministic for a seed. The environment's spec goes in too, so
+``dataset.recover_environment()`` rebuilds it (after ``import palm_roll_env``).
+
+Minari needs a storage backend: ``pip install "minari[hdf5]"`` (the default format here).
+Minari's ``DataCollector`` wrapper would do the same but imports jax for every step
+(``minari[create]``, some hundreds of MB); the buffers written here are what it writes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.grid import DEFAULT_ENV_ID, check_controller, make_controller
+
+__all__ = ["DEFAULT_DATASET_ID", "add_parser", "episode_seeds", "record_expert_dataset", "run"]
+
+DEFAULT_DATASET_ID = "palmroll/cube-expert-v0"
+
+
+def _minari() -> Any:
+    try:
+        import minari
+    except ImportError:
+        raise ImportError(
+            "recording needs minari with a storage backend: pip install 'minari[hdf5]'"
+        ) from None
+    return minari
+
+
+def record_expert_dataset(
+    dataset_id: str = DEFAULT_DATASET_ID,
+    env_id: str = DEFAULT_ENV_ID,
+    env_kwargs: Mapping[str, Any] | None = None,
+    episodes: int = 10,
+    seed: int = 0,
+    controller: str = "expert",
+    *,
+    max_episode_steps: int | None = None,
+    data_format: str = "hdf5",
+    record_infos: bool = False,
+    author: str | None = "palm-roll-env",
+    description: str | None = None,
+    overwrite: bool = False,
+) -> Any:
+    """Play ``episodes`` episodes of ``controller`` and save them as Minari dataset ``dataset_id``.
+
+    Args:
+        dataset_id: ``(namespace/)name-v<version>``, e.g. ``"palmroll/cube-expert-v0"``.
+        env_id: Gymnasium id.
+        env_kwargs: ``gymnasium.make`` keywords (JSON-ready values: they go in the env spec).
+        episodes: Episodes to record.
+        seed: Episode i resets with ``seed + i``.
+        controller: A name of :data:`benchmarks.grid.CONTROLLERS`.
+        max_episode_steps: Override of the registered time limit.
+        data_format: Minari storage, ``"hdf5"`` (needs h5py) or ``"arrow"`` (needs pyarrow).
+        record_infos: Store the step infos as well.
+        author: Dataset author.
+        description: Dataset description; a default names controller, env and seeds.
+        overwrite: Delete an existing local dataset of that id first.
+
+    Returns:
+        The ``minari.MinariDataset`` just written.
+    """
+    minari = _minari()
+    from minari.data_collector import EpisodeBuffer
+
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes={episodes!r} must be an integer >= 1")
+    if seed < 0:
+        raise ValueError(f"seed={seed!r} must be >= 0")
+    check_controller(controller)
+    kwargs = dict(env_kwargs or {})
+    if overwrite and dataset_id in minari.list_local_datasets():
+        minari.delete_dataset(dataset_id)
+    env = gym.make(env_id, max_episode_steps=max_episode_steps, **kwargs)
+    try:
+        buffers = []
+        successes = 0
+        for i in range(episodes):
+            episode = _play(env, controller, seed + i, record_infos)
+            successes += bool(episode["success"])
+            buffers.append(
+                EpisodeBuffer(
+                    id=i,
+                    seed=seed + i,
+                    observations=episode["observations"],
+                    actions=episode["actions"],
+                    rewards=episode["rewards"],
+                    terminations=episode["terminations"],
+                    truncations=episode["truncations"],
+                    infos=episode["infos"],
+                )
+            )
+        text = description or (
+            f"{episodes} episodes of controller {controller!r} on {env_id} {kwargs}, "
+            f"reset seeds {seed}..{seed + episodes - 1}; {successes} successes."
+        )
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*author_email.*", category=UserWarning)
+            dataset = minari.create_dataset_from_buffers(
+                dataset_id,
+                buffers,
+                env=env,
+                eval_env=env.spec,
+                algorithm_name=controller,
+                author=author,
+                code_permalink="benchmarks/record.py",
+                description=text,
+                data_format=data_format,
+            )
+    finally:
+        env.close()
+    return dataset
+
+
+def _play(env: gym.Env[Any, Any], controller: str, seed: int, record_infos: bool) -> dict[str, Any]:
+    """One episode of ``controller`` from ``env.reset(seed=seed)``, as Minari buffer lists."""
+    obs, info = env.reset(seed=seed)
+    policy = make_controller(controller, env)
+    policy.reset()
+    observations: dict[str, list[Any]] = {k: [np.array(v)] for k, v in obs.items()}
+    infos: dict[str, list[Any]] = {k: [v] for k, v in info.items()}
+    actions: list[Any] = []
+    rewards: list[float] = []
+    terminations: list[bool] = []
+    truncations: list[bool] = []
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action, _ = policy.predict(obs, None, np.array([not actions]), deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        actions.append(np.array(action, dtype=env.action_space.dtype))
+        rewards.append(float(reward))
+        terminations.append(bool(terminated))
+        truncations.append(bool(truncated))
+        for key, value in obs.items():
+            observations[key].append(np.array(value))
+        for key, value in info.items():
+            infos[key].append(value)
+    return {
+        "observations": observations,
+        "actions": actions,
+        "rewards": rewards,
+        "terminations": terminations,
+        "truncations": truncations,
+        "infos": infos if record_infos else {},
+        "success": bool(info.get("is_success", False)),
+    }
+
+
+def episode_seeds(dataset: Any) -> list[int | None]:
+    """The reset seed of every episode of a Minari dataset, in episode order."""
+    ids = [int(i) for i in dataset.episode_indices]
+    return [m.get("seed") for m in dataset.storage.get_episode_metadata(ids)]
+
+
+# --- command line ---------------------------------------------------------------------------
+def _json_object(text: str) -> dict[str, Any]:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError('give a JSON object, e.g. \'{"prism": "cube"}\'')
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def add_parser(subparsers: Any) -> None:
+    """Add the ``record`` subcommand to an argparse ``subparsers`` object."""
+    parser = subparsers.add_parser(
+        "record",
+        help="record controller rollouts as a Minari dataset",
+        description="Record rollouts of a controller (default: the palm expert) as a Minari "
+        "dataset under $MINARI_DATASETS_PATH.",
+    )
+    parser.add_argument("--dataset-id", default=DEFAULT_DATASET_ID)
+    parser.add_argument("--env-id", default=DEFAULT_ENV_ID)
+    parser.add_argument(
+        "--env-kwargs",
+        type=_json_object,
+        default={"prism": "cube", "initial_face": 0, "target_face": 2},
+        help="gymnasium.make keywords as JSON",
+    )
+    parser.add_argument("--episodes", type=_count, default=10)
+    parser.add_argument("--seed", type=int, default=0, help="first reset seed")
+    parser.add_argument("--controller", default="expert")
+    parser.add_argument("--data-format", choices=("hdf5", "arrow"), default="hdf5")
+    parser.add_argument("--record-infos", action="store_true", help="store step infos too")
+    parser.add_argument("--overwrite", action="store_true", help="replace a local dataset")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the ``record`` subcommand; exit status."""
+    try:
+        dataset = record_expert_dataset(
+            args.dataset_id,
+            args.env_id,
+            args.env_kwargs,
+            args.episodes,
+            args.seed,
+            args.controller,
+            data_format=args.data_format,
+            record_infos=args.record_infos,
+            overwrite=args.overwrite,
+        )
+    except (ValueError, ImportError, gym.error.Error) as exc:
+        print(f"palm-roll-bench record: {exc}", file=sys.stderr)
+        return 2
+    print(
+        f"{args.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps "
+        f"({dataset.spec.data_path})"
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m benchmarks.record ...`` (the ``record`` subcommand alone)."""
+    parser = argparse.ArgumentParser(prog="palm-roll-bench")
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    add_parser(subparsers)
+    args = parser.parse_args(["record", *(sys.argv[1:] if argv is None else argv)])
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
