@@ -23,6 +23,7 @@ from typing import Any, NoReturn
 
 import benchmarks.baselines  # noqa: F401  (registers the "ppo" and "sac" controllers)
 from benchmarks import demo, record, soak, train
+from benchmarks.arguments import count, non_negative_int, number
 from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
 from benchmarks.grid import (
@@ -57,33 +58,6 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message} (see --help)")
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
-    return value
-
-
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-
-
 def _build_parser() -> _Parser:
     parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0] if __doc__ else None)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -99,26 +73,26 @@ def _build_parser() -> _Parser:
     )
     ev.add_argument("--prisms", nargs="+", metavar="NAME", help="catalogue prisms (cube)")
     ev.add_argument(
-        "--faces", nargs="+", type=_count, metavar="N", help="faces to roll from face 0 (2)"
+        "--faces", nargs="+", type=count, metavar="N", help="faces to roll from face 0 (2)"
     )
     ev.add_argument(
-        "--masses", nargs="+", type=_number, metavar="KG", help="object masses (the prism's)"
+        "--masses", nargs="+", type=number, metavar="KG", help="object masses (the prism's)"
     )
     ev.add_argument(
-        "--frictions", nargs="+", type=_number, metavar="MU", help="friction (the prism's, 1.5)"
+        "--frictions", nargs="+", type=number, metavar="MU", help="friction (the prism's, 1.5)"
     )
     ev.add_argument(
-        "--noise", nargs="+", type=_number, metavar="M", help="vision noise std in m (0)"
+        "--noise", nargs="+", type=number, metavar="M", help="vision noise std in m (0)"
     )
     ev.add_argument("--env-id", default=DEFAULT_ENV_ID, help=f"environment id ({DEFAULT_ENV_ID})")
-    ev.add_argument("--seeds", type=_count, default=5, metavar="N", help="seeds per cell (5)")
+    ev.add_argument("--seeds", type=count, default=5, metavar="N", help="seeds per cell (5)")
     ev.add_argument(
-        "--first-seed", type=_non_negative_int, default=0, metavar="S", help="first seed (0)"
+        "--first-seed", type=non_negative_int, default=0, metavar="S", help="first seed (0)"
     )
     ev.add_argument(
-        "--max-steps", type=_count, metavar="N", help="episode step limit (the registered one)"
+        "--max-steps", type=count, metavar="N", help="episode step limit (the registered one)"
     )
-    ev.add_argument("--workers", type=_count, default=1, metavar="N", help="processes (1)")
+    ev.add_argument("--workers", type=count, default=1, metavar="N", help="processes (1)")
     add_backend_arguments(ev)
     ev.add_argument(
         "--out", type=Path, metavar="FILE", help="JSON-lines results (default results.jsonl)"
@@ -137,8 +111,8 @@ def _build_parser() -> _Parser:
 
     fig = commands.add_parser("fig7", help="the paper's Fig. 7 (palm tilt over time) as a PNG")
     fig.add_argument("--out", type=Path, default=Path("fig7.png"), metavar="FILE")
-    fig.add_argument("--seed", type=_non_negative_int, default=0)
-    fig.add_argument("--max-steps", type=_count, metavar="N", help="episode step limit")
+    fig.add_argument("--seed", type=non_negative_int, default=0)
+    fig.add_argument("--max-steps", type=count, metavar="N", help="episode step limit")
     fig.add_argument(
         "--controller", default="expert", metavar="NAME", help="the controller drawn (expert)"
     )
@@ -147,20 +121,20 @@ def _build_parser() -> _Parser:
     )
     perf.add_argument("--out", type=Path, default=Path("perf.json"), metavar="FILE")
     perf.add_argument("--quick", action="store_true", help="a tiny run (seconds), no figures")
-    perf.add_argument("--steps", type=_count, metavar="N", help="env steps per round (1500)")
-    perf.add_argument("--repeats", type=_count, metavar="N", help="interleaved rounds (7)")
+    perf.add_argument("--steps", type=count, metavar="N", help="env steps per round (1500)")
+    perf.add_argument("--repeats", type=count, metavar="N", help="interleaved rounds (7)")
     perf.add_argument(
         "--envs", nargs="+", metavar="ID", help="environments (PalmRoll-v0 GraspRoll-v0)"
     )
-    perf.add_argument("--vector-steps", type=_count, metavar="N", help="vector env steps (600)")
+    perf.add_argument("--vector-steps", type=count, metavar="N", help="vector env steps (600)")
     perf.add_argument(
         "--controller", metavar="NAME", help="the expert of the workload and the grid (expert)"
     )
     perf.add_argument(
-        "--expert-episodes", type=_count, metavar="N", help="episodes of predict timing (3)"
+        "--expert-episodes", type=count, metavar="N", help="episodes of predict timing (3)"
     )
-    perf.add_argument("--force-calls", type=_count, metavar="N", help="force solves timed (200)")
-    perf.add_argument("--grid-seeds", type=_count, metavar="N", help="seeds per grid cell (8)")
+    perf.add_argument("--force-calls", type=count, metavar="N", help="force solves timed (200)")
+    perf.add_argument("--grid-seeds", type=count, metavar="N", help="seeds per grid cell (8)")
     perf.add_argument(
         "--sections",
         nargs="+",

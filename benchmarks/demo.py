@@ -17,7 +17,6 @@ the evaluation row (:func:`benchmarks.evaluate.run_episode`) has them.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from collections.abc import Mapping, Sequence
@@ -26,6 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from benchmarks.arguments import json_object
 
 __all__ = ["DemoResult", "add_parser", "plot_tilt", "run", "run_demo", "write_video"]
 
@@ -196,14 +197,6 @@ def run_demo(
 
 
 # --- command line ---------------------------------------------------------------------------
-def _json_object(text: str) -> dict[str, Any]:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError('give a JSON object, e.g. \'{"prism": "cube"}\'')
-    return value
 
 
 def add_parser(subparsers: Any) -> None:
@@ -218,7 +211,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--env-id", default="PalmRoll-v0")
     parser.add_argument(
         "--env-kwargs",
-        type=_json_object,
+        type=json_object,
         default=dict(DEFAULT_KWARGS),
         help="gymnasium.make keywords as JSON (default: cube, face 0 -> 2)",
     )

@@ -22,7 +22,6 @@ Minari's ``DataCollector`` wrapper would do the same but imports jax for every s
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
@@ -32,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.arguments import count, json_object
 from benchmarks.grid import DEFAULT_ENV_ID, check_controller, make_controller
 
 __all__ = ["DEFAULT_DATASET_ID", "add_parser", "episode_seeds", "record_expert_dataset", "run"]
@@ -176,24 +176,6 @@ def episode_seeds(dataset: Any) -> list[int | None]:
 
 
 # --- command line ---------------------------------------------------------------------------
-def _json_object(text: str) -> dict[str, Any]:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError('give a JSON object, e.g. \'{"prism": "cube"}\'')
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
 
 
 def add_parser(subparsers: Any) -> None:
@@ -208,11 +190,11 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--env-id", default=DEFAULT_ENV_ID)
     parser.add_argument(
         "--env-kwargs",
-        type=_json_object,
+        type=json_object,
         default={"prism": "cube", "initial_face": 0, "target_face": 2},
         help="gymnasium.make keywords as JSON",
     )
-    parser.add_argument("--episodes", type=_count, default=10)
+    parser.add_argument("--episodes", type=count, default=10)
     parser.add_argument("--seed", type=int, default=0, help="first reset seed")
     parser.add_argument("--controller", default="expert")
     parser.add_argument("--data-format", choices=("hdf5", "arrow"), default="hdf5")

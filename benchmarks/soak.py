@@ -34,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.arguments import int_at_least, positive
 from palm_roll_env.catalogue import prism_names
 
 __all__ = ["SoakResult", "add_parser", "main", "rss_mb", "run", "soak"]
@@ -245,48 +246,27 @@ def soak(
 
 
 # --- command line ---------------------------------------------------------------------------
-def _int_at_least(low: int) -> Any:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {value}")
-        return value
-
-    return parse
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return value
 
 
 def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("--steps", type=_int_at_least(1), default=200_000, metavar="N")
+    parser.add_argument("--steps", type=int_at_least(1), default=200_000, metavar="N")
     parser.add_argument(
-        "--render-every", type=_int_at_least(0), default=100, metavar="N", help="0: no rendering"
+        "--render-every", type=int_at_least(0), default=100, metavar="N", help="0: no rendering"
     )
     parser.add_argument(
-        "--solve-every", type=_int_at_least(0), default=100, metavar="N", help="0: no solves"
+        "--solve-every", type=int_at_least(0), default=100, metavar="N", help="0: no solves"
     )
     parser.add_argument(
-        "--remake-every", type=_int_at_least(0), default=0, metavar="EPISODES", help="0: never"
+        "--remake-every", type=int_at_least(0), default=0, metavar="EPISODES", help="0: never"
     )
-    parser.add_argument("--warmup", type=_int_at_least(0), default=2_000, metavar="N")
+    parser.add_argument("--warmup", type=int_at_least(0), default=2_000, metavar="N")
     parser.add_argument("--prism", choices=prism_names(), default="cube")
     parser.add_argument("--action-mode", choices=("full", "tilt"), default="full")
     parser.add_argument(
-        "--perturbation-force", type=_positive, metavar="N", help="force pulses of N newtons"
+        "--perturbation-force", type=positive, metavar="N", help="force pulses of N newtons"
     )
-    parser.add_argument("--seed", type=_int_at_least(0), default=0)
-    parser.add_argument("--limit-mb", type=_positive, default=50.0, metavar="MB")
+    parser.add_argument("--seed", type=int_at_least(0), default=0)
+    parser.add_argument("--limit-mb", type=positive, default=50.0, metavar="MB")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 

@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.arguments import count, json_object, non_negative_int
 from benchmarks.grid import DEFAULT_ENV_ID
 from benchmarks.rl_config import ALGOS, RLConfig, get_config
 
@@ -350,34 +351,6 @@ def train(
 
 
 # --- command line ---------------------------------------------------------------------------
-def _json_object(text: str) -> dict[str, Any]:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError('give a JSON object, e.g. \'{"prism": "cube"}\'')
-    return value
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
-    return value
 
 
 def add_parser(subparsers: Any) -> None:
@@ -390,13 +363,13 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--algo", choices=ALGOS, required=True)
     parser.add_argument("--env-id", default=DEFAULT_ENV_ID)
     parser.add_argument(
-        "--env-kwargs", type=_json_object, default={}, help="gymnasium.make keywords as JSON"
+        "--env-kwargs", type=json_object, default={}, help="gymnasium.make keywords as JSON"
     )
-    parser.add_argument("--steps", type=_positive, default=100_000, help="env step budget")
-    parser.add_argument("--seed", type=_seed, default=0)
+    parser.add_argument("--steps", type=count, default=100_000, help="env step budget")
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--out-dir", default="runs", help="output directory (default: runs)")
     parser.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
-    parser.add_argument("--checkpoint-every", type=_positive, default=None, metavar="STEPS")
+    parser.add_argument("--checkpoint-every", type=count, default=None, metavar="STEPS")
     parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     parser.set_defaults(func=run)
 
