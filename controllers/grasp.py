@@ -43,6 +43,33 @@ FloatArray = NDArray[np.float64]
 TIP_RADIUS = 0.008
 #: Fingers of the grasp, opposing the thumb.
 GRASP_FINGERS = ("MF", "RF", "TH")
+#: A starting posture of the grasp IK with the fingers bent at the middle joints, so that the
+#: solution holds the object close to the palm. It does not hold the cube when lifting (the
+#: fingertips meet the faces end-on): kept for experiments, not the default.
+CLOSE_POSTURE = {
+    "MFJ3": 0.1,
+    "MFJ2": 1.2,
+    "RFJ3": 0.1,
+    "RFJ2": 1.2,
+    "THJ5": 0.3,
+    "THJ4": 1.2,
+    "THJ3": 0.2,
+    "THJ2": 0.7,
+    "THJ1": 1.1,
+}
+#: The default starting posture of the grasp IK: the object is held about 5 cm off the palm
+#: (the expert lowers it with the fingers before releasing it).
+FAR_POSTURE = {
+    "MFJ3": 1.0,
+    "MFJ2": 0.5,
+    "RFJ3": 1.0,
+    "RFJ2": 0.5,
+    "THJ5": 0.5,
+    "THJ4": 1.2,
+    "THJ3": 0.2,
+    "THJ2": 0.0,
+    "THJ1": 0.2,
+}
 
 
 @dataclass(frozen=True)
@@ -84,6 +111,7 @@ def plan_grasp(
     arm: FloatArray,
     squeeze: float = 0.004,
     opening: float = 0.02,
+    posture: dict[str, float] | None = None,
 ) -> GraspPlan:
     """Contact points on two opposing non-base faces and the hand pose reaching them.
 
@@ -95,6 +123,7 @@ def plan_grasp(
         squeeze: How far (m) inside the faces the fingertips are aimed (grip by servo stiffness).
         opening: How far (m) outside the faces the fingertips are for the open pre-grasp.
     """
+    posture = dict(FAR_POSTURE if posture is None else posture)
     kin.set_joints(np.zeros(24), arm)
     _, palm_rot = kin.palm_pose()
     toward_tips = palm_rot[:, 2]
@@ -127,15 +156,7 @@ def plan_grasp(
         "mount_x": float(arm[0]),
         "mount_y": float(arm[1]),
         "mount_z": float(arm[2]),
-        "MFJ3": 1.0,
-        "MFJ2": 0.5,
-        "RFJ3": 1.0,
-        "RFJ2": 0.5,
-        "THJ5": 0.5,
-        "THJ4": 1.2,
-        "THJ3": 0.2,
-        "THJ2": 0.0,
-        "THJ1": 0.2,
+        **posture,
     }
     solved, error = kin.solve_ik(targets(0.0), joints, start, iterations=400)
     slides = {j: solved[j] for j in ("mount_x", "mount_y", "mount_z")}

@@ -72,24 +72,26 @@ def test_corrections_switch_changes_behaviour() -> None:
 
 
 @pytest.mark.slow
-def test_the_expert_picks_the_cube_off_the_table_and_drops_it_onto_the_palm() -> None:
-    # What works today: grasp, lift, turn palm-up, release, and the object resting on the palm
-    # (the roll to the target face after the drop is not yet reliable; see issue 5).
-    env = _make()
+def test_the_expert_picks_the_cube_off_the_table_and_rolls_it_to_the_target_face() -> None:
+    # The full task on a seed that works: grasp, lift, turn palm-up, lower, release, settle on
+    # the palm on the target face (the 1 kg cube; the 0.1 kg cube is not reliable yet).
+    env = _make(mass=1.0)
     policy = ExpertPolicy(_Wrapped(env), epsilon="impact")  # type: ignore[arg-type]
     obs, info = env.reset(seed=0)
     assert not info["on_hand"]
     start = True
-    rested_on_palm = False
-    for _ in range(700):
+    phases = []
+    for _ in range(1200):
         action, _ = policy.predict(obs, episode_start=np.array([start]))
         start = False
         obs, _, terminated, truncated, info = env.step(action)
-        if policy.phase() in ("settle", "roll") and info["on_hand"]:
-            rested_on_palm = True
+        if not phases or phases[-1] != policy.phase():
+            phases.append(policy.phase())
+        if terminated or truncated:
             break
-        assert not (terminated or truncated), info
-    assert rested_on_palm
+    assert info["is_success"] and not info["dropped"], (info, phases)
+    assert info["resting_face"] == 2 and info["on_hand"]
+    assert {"lift", "turn", "lower", "release"} <= set(phases)
     # Palm up: the hand's y axis (palm normal) points up.
     layout = env.unwrapped.observation_layout
     _, palm_rot = layout.palm_pose(obs["observation"])
