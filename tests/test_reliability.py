@@ -1,10 +1,5 @@
 """Reliability: durable results files and --resume, divergence reported as failure, force
 pulses on the object (palm_roll_env.perturbation), bad input refused with a clear message.
-
-The tests marked ``needs_env_patch`` use the envs' ``perturbation`` keyword argument and the
-``info["perturbation_force"]`` key, which palm_roll_env/roll_env.py provides once the patch of
-the reliability work is applied; until then they fail with a TypeError (unknown keyword) or a
-KeyError.
 """
 
 from __future__ import annotations
@@ -428,7 +423,7 @@ def test_apply_writes_the_force_on_the_object_body_only() -> None:
 
 
 # --- 4. the perturbation in the envs (needs the roll_env.py patch) -------------------------------
-def test_needs_env_patch_info_has_a_zero_perturbation_force_by_default() -> None:
+def test_info_has_a_zero_perturbation_force_by_default() -> None:
     env = gym.make("PalmRoll-v0")
     try:
         _, info = env.reset(seed=0)
@@ -449,7 +444,7 @@ def _forces(env: gym.Env, steps: int) -> np.ndarray:
     return np.array(out)
 
 
-def test_needs_env_patch_pulses_are_seeded_applied_and_recorded() -> None:
+def test_pulses_are_seeded_applied_and_recorded() -> None:
     pulse = Perturbation(force=1.5, probability=0.2, duration=2)
     envs = [gym.make("PalmRoll-v0", perturbation=pulse) for _ in range(2)]
     try:
@@ -468,7 +463,7 @@ def test_needs_env_patch_pulses_are_seeded_applied_and_recorded() -> None:
             env.close()
 
 
-def test_needs_env_patch_a_pickled_env_continues_the_same_pulses() -> None:
+def test_a_pickled_env_continues_the_same_pulses() -> None:
     env = gym.make("PalmRoll-v0", perturbation={"force": 1.0, "probability": 0.3}).unwrapped
     env.reset(seed=0)
     _forces(env, 7)
@@ -483,12 +478,12 @@ def test_needs_env_patch_a_pickled_env_continues_the_same_pulses() -> None:
 @pytest.mark.parametrize(
     "value", [{"force": -1.0}, 5.0, {"power": 1.0}], ids=["negative", "number", "key"]
 )
-def test_needs_env_patch_a_bad_perturbation_keyword_is_a_value_error(value: Any) -> None:
+def test_a_bad_perturbation_keyword_is_a_value_error(value: Any) -> None:
     with pytest.raises(ValueError, match="perturbation"):
         PalmRollEnv(perturbation=value)
 
 
-def test_needs_env_patch_an_object_knocked_off_the_hand_ends_the_episode_cleanly() -> None:
+def test_an_object_knocked_off_the_hand_ends_the_episode_cleanly() -> None:
     env = gym.make("PalmRoll-v0", perturbation=Perturbation(force=300.0, probability=1.0))
     try:
         env.reset(seed=0)
@@ -503,7 +498,7 @@ def test_needs_env_patch_an_object_knocked_off_the_hand_ends_the_episode_cleanly
         env.close()
 
 
-def test_needs_env_patch_divergence_from_a_huge_pulse_is_a_failing_row() -> None:
+def test_divergence_from_a_huge_pulse_is_a_failing_row() -> None:
     cell = Cell.make(
         "naive",
         prism="cube",
@@ -525,7 +520,7 @@ def test_needs_env_patch_divergence_from_a_huge_pulse_is_a_failing_row() -> None
 
 @pytest.mark.slow
 @pytest.mark.parametrize("prism", prism_names())
-def test_needs_env_patch_10000_random_steps_with_perturbations_stay_finite(prism: str) -> None:
+def test_10000_random_steps_with_perturbations_stay_finite(prism: str) -> None:
     env = gym.make(
         "PalmRoll-v0",
         prism=prism,
