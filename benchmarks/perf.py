@@ -100,7 +100,7 @@ class PerfConfig:
     controller: str = "expert"
     expert_episodes: int = 3
     force_calls: int = 200
-    grid_seeds: int = 8
+    grid_seeds: int = 24
     seed: int = 0
     sections: tuple[str, ...] = ("envs", "vector", "expert", "force", "grid")
     clock: str = "cpu"

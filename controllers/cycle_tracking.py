@@ -135,6 +135,17 @@ class CycleTracker:
         self._pivots = np.array([[0.0, f.r1[0], f.r1[1]] for f in prism.faces])
         self._com = prism.com
         self._pose = PoseEstimator(prior.tracked_corners)
+        self._vision = self.layout.blocks["vision"]
+        self._vision_shape = (len(prior.tracked_corners), 3)
+        # kinetic_energy checks its arguments; with a valid prior, eq. 5 is computed inline
+        # (the same operations) and the checks run only for a non-finite estimate.
+        self._mass = float(prism.mass)
+        self._inertia_x = float(prior.inertia_x)
+        try:
+            kinetic_energy(self._mass, self._inertia_x, np.zeros(3), 0.0)
+            self._inline_energy = True
+        except ValueError:
+            self._inline_energy = False
         self.reset()
 
     def reset(self) -> None:
@@ -170,14 +181,14 @@ class CycleTracker:
         return CycleEvent(landing_face=self.base_face, first=True, energy=self.state.kinetic_energy)
 
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
-        layout = self.layout
-        origin, rot = self._pose.pose(layout.vision(observation))
-        rows = layout.palm_rotation_rows(observation)
+        origin, rot = self._pose.pose(observation[self._vision].reshape(self._vision_shape))
+        rows = self.layout.palm_rotation_rows(observation)
         palm_rot = np.array(rows)
         com = origin + rot @ self._com
-        self._poses.append((com, rot))
-        first_com, first_rot = self._poses[0]
-        span = (len(self._poses) - 1) * self.dt
+        poses = self._poses
+        poses.append((com, rot))
+        first_com, first_rot = poses[0]
+        span = (len(poses) - 1) * self.dt
         if span > 0:
             velocity = (com - first_com) / span
             omega = rotation_vector(rot @ first_rot.T) / span
@@ -185,7 +196,11 @@ class CycleTracker:
             velocity, omega = np.zeros(3), np.zeros(3)
         # Eq. 5 for the planar roll: the spin about the hand x-axis, the moment about it.
         spin = float(omega @ palm_rot[:, 0])
-        energy = kinetic_energy(self.prior.prism.mass, self.prior.inertia_x, velocity, spin)
+        speed_sq = float(velocity.dot(velocity))  # = kinetic_energy's np.dot
+        if self._inline_energy and math.isfinite(speed_sq) and math.isfinite(spin):
+            energy = 0.5 * (self._mass * speed_sq + self._inertia_x * spin * spin)
+        else:
+            energy = kinetic_energy(self._mass, self._inertia_x, velocity, spin)
         down = (self._normals @ (palm_rot.T @ rot).T)[:, 1]
         tilt = math.atan2(-rows[2][2], math.hypot(rows[0][2], rows[1][2]))  # hand +z
         # ObjectState(...) without the frozen dataclass's per-field object.__setattr__.
@@ -198,7 +213,7 @@ class CycleTracker:
             velocity=velocity,
             angular_velocity=omega,
             kinetic_energy=float(energy),
-            resting_face=int(np.argmin(down)),
+            resting_face=int(down.argmin()),
             palm_tilt=tilt,
         )
         return state

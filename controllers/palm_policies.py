@@ -59,6 +59,9 @@ class TiltPolicy:
         self._a0 = np.asarray(base.tilt_action(0.0), dtype=np.float64)
         self._slope = np.asarray(base.tilt_action(0.1), dtype=np.float64) - self._a0
         self._slope /= 0.1
+        self._single_action = self._a0.shape == (1,)
+        self._a0_item = float(self._a0[0]) if self._single_action else 0.0
+        self._slope_item = float(self._slope[0]) if self._single_action else 0.0
         self._memory: list[dict[str, Any] | None] = []
 
     # --- the SB3 contract ------------------------------------------------------------------
@@ -70,7 +73,20 @@ class TiltPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], None]:
         """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
-        obs = np.asarray(observation["observation"], dtype=np.float64)
+        obs = observation["observation"]
+        observation["desired_goal"]  # read, as below, though a running episode keeps its goal
+        if (
+            type(obs) is np.ndarray
+            and obs.ndim == 1
+            and obs.dtype == np.float64
+            and len(self._memory) == 1
+            and self._memory[0] is not None
+            and (episode_start is None or not np.asarray(episode_start, bool).reshape(-1)[0])
+        ):
+            # One observation of an episode under way: the general path below, without its
+            # array bookkeeping (same checks of episode_start, same arithmetic).
+            return self._action(self.tilt(self._memory[0], obs)), None
+        obs = np.asarray(obs, dtype=np.float64)
         goals = np.asarray(observation["desired_goal"], dtype=np.float64)
         single = obs.ndim == 1
         obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
@@ -85,6 +101,15 @@ class TiltPolicy:
             theta = self.tilt(self._memory[i], obs[i])
             actions[i] = np.clip(self._a0 + theta * self._slope, -1.0, 1.0)
         return (actions[0] if single else actions), None
+
+    def _action(self, theta: float) -> NDArray[np.float32]:
+        """``np.clip(a0 + theta * slope, -1, 1)`` as float32, for one environment."""
+        if self._single_action:
+            # The same two roundings as NumPy's elementwise multiply and add; NaN stays NaN.
+            x = self._a0_item + theta * self._slope_item
+            x = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+            return np.array([x], dtype=np.float32)
+        return np.clip(self._a0 + theta * self._slope, -1.0, 1.0).astype(np.float32)
 
     def reset(self) -> None:
         """Forget every episode (the next predict starts afresh)."""
@@ -118,7 +143,8 @@ class TiltPolicy:
         target = memory["target"]
         done = tracker.base_face == target
         if event is None and not done:
-            speed = float(np.linalg.norm(state.velocity))
+            velocity = state.velocity
+            speed = math.sqrt(velocity.dot(velocity))  # np.linalg.norm, bit for bit
             memory["stalled"] = memory["stalled"] + self.dt if speed < STALL_SPEED else 0.0
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0

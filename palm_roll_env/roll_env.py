@@ -429,8 +429,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
         if self._last_obs is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != self.action_space.shape:
+        shape = self.action_space.shape
+        if type(action) is np.ndarray and action.shape == shape:
+            a = action.astype(np.float64)  # = np.asarray(..., float64).reshape(-1), a copy
+        else:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != shape:
             raise ValueError(
                 f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
             )
@@ -674,7 +678,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- simulation health -----------------------------------------------------------------
     def _divergence_count(self) -> int:
         numbers = self._warning_number.tolist()
-        return sum(numbers[i] for i in _DIVERGENCE_INDEX)
+        i, j, k = _DIVERGENCE_INDEX
+        return numbers[i] + numbers[j] + numbers[k]
 
     def _diverged(self) -> bool:
         """Whether MuJoCo warned of divergence since the last check, or the state is not finite.
@@ -685,10 +690,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         diverged = count > self._warnings_seen
         self._warnings_seen = count
         # x . 0 is NaN exactly when some x is NaN or infinite.
-        return (
-            diverged
-            or math.isnan(self._qpos.dot(self._qpos_zeros))
-            or math.isnan(self._qvel.dot(self._qvel_zeros))
+        return diverged or math.isnan(
+            self._qpos.dot(self._qpos_zeros) + self._qvel.dot(self._qvel_zeros)
         )
 
     # --- rendering -------------------------------------------------------------------------

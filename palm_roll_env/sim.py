@@ -112,6 +112,7 @@ class HandSim:
         self._palm_pos = d.site_xpos[self.palm_site]
         self._palm_rot = d.site_xmat[self.palm_site].reshape(3, 3)
         self._palm_rot_t = self._palm_rot.T
+        self._palm_normal = self._palm_rot[:, 1]  # hand +y in the world
         self._object_pos = d.xpos[self.object_body]
         self._object_rot = d.xmat[self.object_body].reshape(3, 3)
         self._object_com = d.xipos[self.object_body]
@@ -233,8 +234,8 @@ class HandSim:
 
         See :func:`palm_roll_env.poses.resting_face`; the face normals are kept per prism.
         """
-        down = self._normals @ self.object_rot_in_hand().T
-        return int(np.argmin(down[:, 1]))
+        down = self._normals @ (self._palm_rot_t @ self._object_rot).T
+        return int(down[:, 1].argmin())
 
     def object_velocity(self) -> NDArray[np.float64]:
         """World linear velocity of the object's centre of mass and its angular velocity."""
@@ -273,10 +274,13 @@ class HandSim:
                 return found  # type: ignore[return-value]
         hand: list[int] = []
         table = floor = False
-        n = self.data.ncon
+        data = self.data
+        n = data.ncon
+        contact = data.contact
         if n:
             mine = self._object_geom_set
-            for i, (g1, g2) in enumerate(self.data.contact.geom[:n].tolist()):
+            hand_geoms, table_geoms = self._hand_geom_set, self._table_geom_set
+            for i, (g1, g2) in enumerate(contact.geom[:n].tolist()):
                 if g1 in mine:
                     if g2 in mine:
                         continue
@@ -285,17 +289,15 @@ class HandSim:
                     other = g1
                 else:
                     continue
-                if other in self._hand_geom_set:
+                if other in hand_geoms:
                     hand.append(i)
-                elif other in self._table_geom_set:
+                elif other in table_geoms:
                     table = True
                 elif other in self._floor_geom_set:
                     floor = True
         held = False
         if hand:
-            palm_pos = self.data.site_xpos[self.palm_site]
-            normal = self.data.site_xmat[self.palm_site].reshape(3, 3)[:, 1]
-            heights = (self.data.contact.pos[hand] - palm_pos) @ normal
+            heights = (contact.pos[hand] - self._palm_pos) @ self._palm_normal
             held = bool(heights.max() > PALM_SURFACE_TOLERANCE)
         summary = (len(hand), table, floor, held)
         if memo is not None:

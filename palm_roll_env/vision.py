@@ -138,12 +138,21 @@ def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
     return x / norm, y / norm, z / norm, w / norm
 
 
+#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation), as bytes
+#: and a private copy. The environment fits the vision block of every observation and a
+#: controller fed that observation fits the same block again; this one-entry memo of a pure
+#: function gives the second caller a copy of the first's rotation instead of a second SVD.
+_last_fit: tuple[bytes, bytes, NDArray[np.float64]] | None = None
+
+
 class PoseEstimator:
     """:func:`estimate_pose` for one fixed set of model points, centred once.
 
     ``rotation(observed)`` and ``pose(observed)`` give exactly what
     ``estimate_pose(model_points, observed)`` gives, without re-checking the shapes (the caller
-    guarantees a (k, 3) float array); non-finite points still raise its ValueError.
+    guarantees a (k, 3) float array); non-finite points still raise its ValueError. The last
+    rotation fitted (by any estimator of the same model points) is remembered, so fitting the
+    same points twice in a row costs one SVD.
     """
 
     def __init__(self, model_points: NDArray[np.float64]) -> None:
@@ -156,10 +165,26 @@ class PoseEstimator:
         self._p_mean = p.mean(axis=0)
         self._p_centred = p - self._p_mean
         self._p_rows = self._p_centred.tolist()
+        self._key = p.tobytes()
+        self._shape = p.shape
+
+    def _fit(
+        self, observed: NDArray[np.float64], q_mean: NDArray[np.float64] | None
+    ) -> NDArray[np.float64] | None:
+        """The rotation, from the memo when these points were the last ones fitted."""
+        global _last_fit
+        key = observed.tobytes() if observed.shape == self._shape else None
+        last = _last_fit
+        if key is not None and last is not None and last[1] == key and last[0] == self._key:
+            return last[2].copy()
+        rot = self._rotation(self._p_rows, observed, q_mean)
+        if rot is not None and key is not None and observed.dtype == np.float64:
+            _last_fit = (self._key, key, rot.copy())
+        return rot
 
     def rotation(self, observed: NDArray[np.float64]) -> NDArray[np.float64]:
         """The fitted 3x3 rotation."""
-        rot = self._rotation(self._p_rows, observed)
+        rot = self._fit(observed, None)
         if rot is None:
             return estimate_pose(self.model_points, observed)[1]
         return rot
@@ -169,7 +194,7 @@ class PoseEstimator:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The fitted position and 3x3 rotation."""
         q_mean = np.add.reduce(observed, 0) / len(observed)
-        rot = self._rotation(self._p_rows, observed, q_mean)
+        rot = self._fit(observed, q_mean)
         if rot is None:
             return estimate_pose(self.model_points, observed)
         return q_mean - rot @ self._p_mean, rot
@@ -185,7 +210,8 @@ class PoseEstimator:
         The cross-covariance ``einsum("ji,jk->ik", q - mean(q), p_centred)`` is summed here in
         floats in einsum's order (plain sums of products, no fused multiply-adds), the SVD and
         the product ``u @ vh`` are NumPy's (LAPACK, BLAS), and the quaternion round trip of
-        SciPy's Cython code is repeated operation for operation.
+        SciPy's Cython code is repeated operation for operation. The mean of ``q`` is summed
+        row after row, as ``np.add.reduce(q, 0)`` sums it, when ``q_mean`` is not given.
         """
         if _SVD is None:  # pragma: no cover - other NumPy layouts
             return None
@@ -216,8 +242,8 @@ class PoseEstimator:
             b22 += qz * pz
         if not math.isfinite(b00 + b01 + b02 + b10 + b11 + b12 + b20 + b21 + b22):
             return None  # SciPy raises on non-finite points
-        u, s, vh = _SVD(np.array([[b00, b01, b02], [b10, b11, b12], [b20, b21, b22]]))
-        m = np.dot(u, vh).tolist()
+        u, s, vh = _SVD(np.array([b00, b01, b02, b10, b11, b12, b20, b21, b22]).reshape(3, 3))
+        m = u.dot(vh).tolist()
         (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
         det = m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
         det += m02 * (m10 * m21 - m11 * m20)
@@ -225,10 +251,26 @@ class PoseEstimator:
         if det < 0:  # an improper rotation: flip the last singular direction
             s2 = -s2
             u[:, -1] = -u[:, -1]
-            m = np.dot(u, vh).tolist()
+            m = u.dot(vh).tolist()
         if not s1 + s2 >= 1e-16 * s0:
             return None  # degenerate (SciPy warns) or an SVD that did not converge
-        return np.array(quat_to_matrix(*matrix_to_quat(m)))
+        x, y, z, w = matrix_to_quat(m)
+        # quat_to_matrix, flat.
+        x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+        xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+        return np.array(
+            [
+                x2 - y2 - z2 + w2,
+                2 * (xy - zw),
+                2 * (xz + yw),
+                2 * (xy + zw),
+                -x2 + y2 - z2 + w2,
+                2 * (yz - xw),
+                2 * (xz - yw),
+                2 * (yz + xw),
+                -x2 - y2 + z2 + w2,
+            ]
+        ).reshape(3, 3)
 
 
 class VisionSensor:

@@ -160,3 +160,38 @@ def test_the_step_reuses_no_array_it_returns() -> None:
     assert not np.shares_memory(info2["object_pos"], info3["object_pos"])
     assert not np.shares_memory(info2["object_velocity"], info3["object_velocity"])
     env.close()
+
+
+def test_the_pose_memo_hands_out_copies_of_the_fit_it_would_compute() -> None:
+    rng = np.random.default_rng(2)
+    p = rng.normal(size=(4, 3)) * 0.03
+    q = p @ Rotation.random(random_state=3).as_matrix().T + 0.2
+    fresh = PoseEstimator._rotation(PoseEstimator(p)._p_rows, q)
+    assert fresh is not None
+    first = PoseEstimator(p).rotation(q)
+    again = PoseEstimator(p.copy()).rotation(q.copy())  # the memo: another estimator, same points
+    assert first.tobytes() == again.tobytes() == fresh.tobytes()
+    first[:] = 0.0  # the caller's array, not the memo's
+    assert PoseEstimator(p).pose(q)[1].tobytes() == fresh.tobytes()
+    other = q + 1e-3
+    assert PoseEstimator(p).rotation(other).tobytes() == _scipy_pose(p, other)[1].tobytes()
+
+
+def test_a_single_observation_gets_the_batch_paths_actions() -> None:
+    from benchmarks.grid import make_controller
+
+    env = gym.make("PalmRoll-v0", target_face=2, vision_noise_std=0.001)
+    single = make_controller("expert-impact", env)
+    batch = make_controller("expert-impact", env)
+    obs, _ = env.reset(seed=1)
+    for t in range(120):
+        start = np.array([t == 0])
+        action, _ = single.predict(obs, None, start)
+        batched, _ = batch.predict({k: v[None] for k, v in obs.items()}, None, start)
+        assert action.dtype == np.float32 and action.shape == (1,)
+        assert action.tobytes() == batched[0].tobytes()
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert single.episode_log() == batch.episode_log()
+    env.close()
