@@ -141,7 +141,9 @@ class TiltPolicy:
         state = tracker.state
         assert state is not None  # update() always sets it
         target = memory["target"]
-        done = tracker.base_face == target
+        # Done once the tracker is on the target face and the object rests on it; an object
+        # that stopped short elsewhere (the tracker ran ahead of it) is tipped again.
+        done = tracker.base_face == target and state.resting_face == target
         if event is None and not done:
             velocity = state.velocity
             speed = math.sqrt(velocity.dot(velocity))  # np.linalg.norm, bit for bit
