@@ -102,7 +102,8 @@ class PalmRollEnv(RollEnv):
     - ``reward_distance`` = -0.002 delta / pi: dense progress of the roll toward the target
       face, small enough that a whole episode of it (at most 1 over 500 steps) costs less
       than losing the object;
-    - ``reward_success`` = 5 while delta < ``GOAL_TOLERANCE`` (0.35 rad) and the object is not lost;
+    - ``reward_success`` = 10 when delta < ``GOAL_TOLERANCE`` (0.35 rad) and the object is at
+      rest (``info["at_rest"]``) and not lost -- in practice on the step that succeeds;
     - ``reward_drop`` = -10 on the step the object is lost (``info["dropped"]``).
 
     The reward uses the observed (noisy) goal, as a learner would; success is judged on the

@@ -50,13 +50,16 @@ AT_REST_TIME = 0.2
 #: The observed goal is reached when the estimated roll angle is within this (rad) of the
 #: target face's.
 GOAL_TOLERANCE = 0.35
-#: Reward weights: distance term per step, success bonus per step, penalty for losing the object.
+#: Reward weights: distance term per step, success bonus, penalty for losing the object. The
+#: bonus is paid only while the object is at rest (info["at_rest"]) near the goal: a bonus for
+#: merely being near it, paid every step while success ends the episode, taught a PPO baseline
+#: to keep the cube moving near its target face and never finish.
 # Losing the object must cost more than the distance term of a whole episode, or a learner
 # prefers dropping it to lying still: 0.002 per step is at most 1 over PalmRoll's 500 steps
 # and 4 over GraspRoll's 2000, against the drop's 10. (At 1.0 the first PPO and SAC
 # baselines learned to tip the cube off the palm at once.)
 DISTANCE_WEIGHT = 0.002
-SUCCESS_BONUS = 5.0
+SUCCESS_BONUS = 10.0
 DROP_PENALTY = 10.0
 #: MuJoCo warnings that mean the simulation diverged or was reset by MuJoCo itself.
 _DIVERGENCE_WARNINGS = (
@@ -576,11 +579,13 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         distance = np.abs(np.arctan2(sin, cos))
         if isinstance(info, Mapping):
             dropped = np.asarray(bool(info.get("dropped", False)))
+            at_rest = np.asarray(bool(info.get("at_rest", False)))
         else:
             dropped = np.array([bool(i.get("dropped", False)) for i in info])
+            at_rest = np.array([bool(i.get("at_rest", False)) for i in info])
         terms = {
             "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & ~dropped),
+            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & at_rest & ~dropped),
             "reward_drop": -DROP_PENALTY * dropped,
         }
         if achieved.ndim == 1:
@@ -641,13 +646,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "perturbation_force": self._perturbation_force.copy(),
         }
         if self._plain_reward:
-            info.update(self._scalar_reward_terms(obs["achieved_goal"], bool(dropped)))
+            info.update(
+                self._scalar_reward_terms(obs["achieved_goal"], bool(dropped), bool(at_rest))
+            )
         else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
 
     def _scalar_reward_terms(
-        self, achieved_goal: NDArray[np.float64], dropped: bool
+        self, achieved_goal: NDArray[np.float64], dropped: bool, at_rest: bool
     ) -> dict[str, float]:
         """:meth:`reward_terms` of one goal pair against this env's desired goal, in floats.
 
@@ -660,7 +667,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         distance = abs(float(np.arctan2(sin, cos)))
         return {
             "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) and not dropped),
+            "reward_success": SUCCESS_BONUS
+            * ((distance < GOAL_TOLERANCE) and at_rest and not dropped),
             "reward_drop": -DROP_PENALTY * dropped,
         }
 

@@ -401,11 +401,12 @@ def test_batched_compute_reward_matches_the_step_rewards_as_her_calls_it(
     assert batched.shape == (len(transitions),)
     # Vectorised arctan2 may differ from the scalar one in the last bit on some CPUs.
     np.testing.assert_allclose(batched, rewards, rtol=0, atol=1e-12)
-    # Relabelling: the achieved goal as the desired one is a success (unless the object was
-    # lost on that step), never a distance cost.
+    # Relabelling: the achieved goal as the desired one earns the bonus where the object was at
+    # rest and not lost, and never a distance cost.
     relabelled = env.compute_reward(achieved, achieved, infos)
     drops = np.array([t[2]["dropped"] for t in transitions])
-    expected = SUCCESS_BONUS * ~drops - DROP_PENALTY * drops
+    rests = np.array([t[2]["at_rest"] for t in transitions])
+    expected = SUCCESS_BONUS * (rests & ~drops) - DROP_PENALTY * drops
     np.testing.assert_allclose(relabelled, expected, atol=1e-12)
 
 
