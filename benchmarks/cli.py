@@ -21,7 +21,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-import benchmarks.baselines  # noqa: F401  (registers the "ppo" and "sac" controllers)
 from benchmarks import demo, record, soak, train
 from benchmarks.arguments import count, non_negative_int, number
 from benchmarks.evaluate import EpisodeError

@@ -32,6 +32,7 @@ from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
+    "COMPARISON_CONTROLLERS",
     "CONTROLLERS",
     "DEFAULT_ENV_ID",
     "PALM_CASES",
@@ -46,6 +47,7 @@ __all__ = [
     "Policy",
     "calibrated_epsilon",
     "check_controller",
+    "comparison_grid",
     "controller_names",
     "make_controller",
     "palm_grid",
@@ -487,9 +489,48 @@ def palm_grid(
     return Grid(cells, grids[0].seeds)
 
 
+#: (prism, initial face) of the comparison grid, each rolled two faces (the trapezoid from a
+#: leg, as in PALM_CASES).
+COMPARISON_SHAPES: tuple[tuple[str, int], ...] = (("cube", 0), ("trapezoid", 1), ("star", 0))
+COMPARISON_NOISE: tuple[float, ...] = (0.0, 0.002, 0.005, 0.008)
+COMPARISON_MASSES: tuple[float, ...] = (0.1, 0.5, 1.0)
+COMPARISON_FRICTIONS: tuple[float, ...] = (1.0, 1.5)
+COMPARISON_CONTROLLERS: tuple[str, ...] = ("expert", "naive", "ppo", "sac")
+
+
+def comparison_grid(
+    controllers: Sequence[str] = COMPARISON_CONTROLLERS,
+    seeds: int | Iterable[int] = 20,
+    *,
+    max_episode_steps: int | None = None,
+) -> Grid:
+    """The README's comparison on PalmRoll-v0: controllers x vision noise {0, 2, 5, 8 mm} x
+    mass {0.1, 0.5, 1.0 kg} x friction {1.0, 1.5} x shape {cube, trapezoid, star}, two faces.
+    """
+    grids = [
+        product_grid(
+            controllers,
+            prisms=[prism],
+            faces=[2],
+            masses=COMPARISON_MASSES,
+            frictions=COMPARISON_FRICTIONS,
+            noise=COMPARISON_NOISE,
+            seeds=seeds,
+            initial_face=initial,
+            max_episode_steps=max_episode_steps,
+        )
+        for prism, initial in COMPARISON_SHAPES
+    ]
+    cells = tuple(cell for grid in grids for cell in grid.cells)
+    return Grid(cells, grids[0].seeds)
+
+
 #: name -> grid builder ``(controllers, seeds, max_episode_steps=...) -> Grid``.
-PRESETS: dict[str, Callable[..., Grid]] = {"palm": palm_grid}
-PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {"palm": PALM_CONTROLLERS}
+PRESETS: dict[str, Callable[..., Grid]] = {"palm": palm_grid, "comparison": comparison_grid}
+PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {
+    "palm": PALM_CONTROLLERS,
+    "comparison": COMPARISON_CONTROLLERS,
+}
 
 
 def preset_grid(
@@ -506,3 +547,8 @@ def preset_grid(
         raise ValueError(f"preset {name!r} is unknown; choose from {', '.join(PRESETS)}") from None
     chosen = PRESET_CONTROLLERS.get(name, ("expert",)) if controllers is None else controllers
     return builder(chosen, seeds, max_episode_steps=max_episode_steps)  # type: ignore[no-any-return]
+
+
+# The shipped RL baselines register themselves as "ppo" and "sac" (after everything above, which
+# benchmarks.baselines imports).
+import benchmarks.baselines  # noqa: E402, F401
