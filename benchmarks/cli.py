@@ -107,6 +107,9 @@ def _build_parser() -> _Parser:
     rep = commands.add_parser("report", help="markdown success table of a results file")
     rep.add_argument("--results", type=Path, required=True, metavar="FILE", help=".jsonl or .csv")
     rep.add_argument("--out", type=Path, metavar="FILE", help="write the table here, not stdout")
+    rep.add_argument(
+        "--plots", type=Path, metavar="PNG", help="also plot success against each variation"
+    )
 
     fig = commands.add_parser("fig7", help="the paper's Fig. 7 (palm tilt over time) as a PNG")
     fig.add_argument("--out", type=Path, default=Path("fig7.png"), metavar="FILE")
@@ -222,6 +225,11 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 def _report(args: argparse.Namespace) -> None:
     table = write_report(args.results, args.out)
+    if args.plots is not None:
+        from benchmarks.plots import plot_success
+        from benchmarks.report import load_rows
+
+        print(f"wrote {plot_success(load_rows(args.results), args.plots)}", file=sys.stderr)
     if args.out is None:
         print(table, end="")
 
