@@ -26,6 +26,8 @@ __all__ = [
     "CycleGeometry",
     "Face",
     "ObjectPrior",
+    "ObservationLayout",
+    "Perturbation",
     "PrismSpec",
     "Randomization",
     "ShapeVariation",
