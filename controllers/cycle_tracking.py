@@ -119,11 +119,15 @@ class CycleTracker:
     Args:
         prior: The object model (geometry, mass, inertia, tracked corners).
         dt: Time (s) between observations.
-        velocity_window: Number of poses over which velocities are differenced (2: the
-            paper's finite difference of the current and previous poses).
+        velocity_window: Number of poses over which velocities are differenced: the first and
+            last of the window (2 is the paper's finite difference of the current and previous
+            poses). The default 15 (0.14 s at 100 Hz) averages out vision noise: with 5 mm noise
+            a two-pose difference makes velocities of about 0.7 m/s out of nothing, E0 and the
+            stall test meaningless, and the expert rolled the cube two faces in 0 of 10 seeds
+            against 8 of 10 with 10 poses.
     """
 
-    def __init__(self, prior: ObjectPrior, dt: float, velocity_window: int = 2) -> None:
+    def __init__(self, prior: ObjectPrior, dt: float, velocity_window: int = 15) -> None:
         if velocity_window < 2:
             raise ValueError(f"velocity_window={velocity_window!r} must be an integer >= 2")
         self.prior = prior

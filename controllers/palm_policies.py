@@ -44,7 +44,7 @@ class TiltPolicy:
         velocity_window: Poses differenced for velocities (see CycleTracker).
     """
 
-    def __init__(self, env: gym.Env[Any, Any], velocity_window: int = 2) -> None:
+    def __init__(self, env: gym.Env[Any, Any], velocity_window: int = 15) -> None:
         base = env.unwrapped
         self.prior = base.prior
         self.prism = self.prior.prism
@@ -194,7 +194,7 @@ class PalmExpert(TiltPolicy):
         epsilon: str | float = "calibrated",
         epsilon_value: float | Sequence[float] | None = None,
         margins: TiltMargins | None = None,
-        velocity_window: int = 2,
+        velocity_window: int = 15,
         stop_at: str = "flat",
     ) -> None:
         super().__init__(env, velocity_window)
