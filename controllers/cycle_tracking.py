@@ -80,6 +80,12 @@ _new_object = object.__new__
 #: The centre of mass must be this far (m) past the vertical through the pivot to count as
 #: past the apex (hysteresis against noise).
 APEX_MARGIN = 0.0005
+#: Below this fit residual (m, RMS per coordinate) the vision counts as noise-free and the
+#: velocities are the paper's two-pose finite difference; above it they are differenced over
+#: the whole window.
+NOISE_FREE_RMS = 2e-4
+#: Weight of each new observation in the running residual estimate.
+NOISE_SMOOTHING = 0.2
 
 
 @dataclass(frozen=True)
@@ -119,12 +125,13 @@ class CycleTracker:
     Args:
         prior: The object model (geometry, mass, inertia, tracked corners).
         dt: Time (s) between observations.
-        velocity_window: Number of poses over which velocities are differenced: the first and
-            last of the window (2 is the paper's finite difference of the current and previous
-            poses). The default 15 (0.14 s at 100 Hz) averages out vision noise: with 5 mm noise
-            a two-pose difference makes velocities of about 0.7 m/s out of nothing, E0 and the
-            stall test meaningless, and the expert rolled the cube two faces in 0 of 10 seeds
-            against 8 of 10 with 10 poses.
+        velocity_window: Poses over which velocities are differenced (first and last) when the
+            vision is noisy; noise-free vision (fit residual below NOISE_FREE_RMS) uses the
+            paper's finite difference of the current and previous poses. The default 15
+            (0.14 s at 100 Hz) averages out noise: with 5 mm noise a two-pose difference makes
+            velocities of about 0.7 m/s out of nothing, E0 and the stall test meaningless, and
+            the expert rolled the cube two faces in 0 of 10 seeds against 8 of 10 with 10 poses;
+            without noise the long window lags and costs three-face rolls.
     """
 
     def __init__(self, prior: ObjectPrior, dt: float, velocity_window: int = 15) -> None:
@@ -160,6 +167,7 @@ class CycleTracker:
         self.base_face: int | None = None
         self.state: ObjectState | None = None
         self.cycles = 0
+        self._noise_sq = 0.0
 
     def update(self, observation: NDArray[np.float64]) -> CycleEvent | None:
         """Take one observation; return the cycle that starts with it, if one does."""
@@ -185,14 +193,21 @@ class CycleTracker:
         return CycleEvent(landing_face=self.base_face, first=True, energy=self.state.kinetic_energy)
 
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
-        origin, rot = self._pose.pose(observation[self._vision].reshape(self._vision_shape))
+        observed = observation[self._vision].reshape(self._vision_shape)
+        origin, rot = self._pose.pose(observed)
+        # How far the corners sit from the fitted rigid pose: a running estimate of the vision
+        # noise, which decides how many poses the velocities are differenced over.
+        residual = observed - (self.prior.tracked_corners @ rot.T + origin)
+        self._noise_sq += NOISE_SMOOTHING * (float(np.mean(residual * residual)) - self._noise_sq)
         rows = self.layout.palm_rotation_rows(observation)
         palm_rot = np.array(rows)
         com = origin + rot @ self._com
         poses = self._poses
         poses.append((com, rot))
-        first_com, first_rot = poses[0]
-        span = (len(poses) - 1) * self.dt
+        noisy = self._noise_sq > NOISE_FREE_RMS * NOISE_FREE_RMS
+        first = 0 if noisy else max(len(poses) - 2, 0)
+        first_com, first_rot = poses[first]
+        span = (len(poses) - 1 - first) * self.dt
         if span > 0:
             velocity = (com - first_com) / span
             omega = rotation_vector(rot @ first_rot.T) / span
