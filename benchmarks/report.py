@@ -17,6 +17,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from benchmarks.evaluate import OUTCOME_COLUMNS
 from benchmarks.grid import controller_names
 
 __all__ = ["load_rows", "success_table", "write_report"]
@@ -30,21 +31,7 @@ _SHOWN: tuple[tuple[str, str], ...] = (
     ("vision_noise_std", "noise (m)"),
 )
 #: Columns that are outcomes or bookkeeping, never part of a configuration.
-_OUTCOMES = frozenset(
-    {
-        "controller",
-        "seed",
-        "success",
-        "steps",
-        "time_to_success",
-        "final_face",
-        "faces_rolled",
-        "overshoot",
-        "end_reason",
-        "sim_unstable",
-        "wall_seconds",
-    }
-)
+_OUTCOMES = OUTCOME_COLUMNS | {"controller", "seed"}
 _BOOLS = {"True": True, "False": False, "true": True, "false": False}
 
 
