@@ -264,31 +264,6 @@ class ExpertPolicy:
                 out[follow] = out[lead]
         return out
 
-    def _lowered_grasp(self, obs: FloatArray, joints: dict[str, float]) -> dict[str, float]:
-        """Finger joints that carry the held object straight down to just above the palm.
-
-        The fingertips' present positions (observed joints) are moved along the palm normal by
-        the height of the object's lowest point above the palm (from vision) less LOWER_GAP,
-        and the finger joints solved for by inverse kinematics (the arm stays).
-        """
-        blocks = self.layout.blocks
-        self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
-        pos, rot = self._object_pose(obs)
-        palm_pos, palm_rot = self.layout.palm_pose(obs)
-        lowest = float(np.min((self.prism.vertices3d() @ rot.T + pos - palm_pos) @ palm_rot[:, 1]))
-        drop = max(lowest - LOWER_GAP, 0.0)
-        fingers = ("MF", "RF", "TH")
-        names = [j for f in fingers for j in FINGER_JOINTS[f]]
-        start = {j: float(joints.get(j, 0.0)) for j in names}
-        self.kin.set_named(start)  # the commanded (squeezing) tips
-        targets = {f: self.kin.tip(f) - drop * palm_rot[:, 1] for f in fingers}
-        solved, _ = self.kin.solve_ik(targets, names, start, iterations=300)
-        out = dict(solved)
-        for follow, lead in COUPLED_JOINTS:
-            if lead in out:
-                out[follow] = out[lead]
-        return out
-
     def _grip(
         self, memory: dict[str, Any], obs: FloatArray, target: dict[str, float], scale: float
     ) -> dict[str, float]:
