@@ -84,8 +84,8 @@ APEX_MARGIN = 0.0005
 #: velocities are the paper's two-pose finite difference; above it they are differenced over
 #: the whole window.
 NOISE_FREE_RMS = 2e-4
-#: Weight of each new observation in the running residual estimate.
-NOISE_SMOOTHING = 0.2
+#: Observations at the start of an episode over which the residual is averaged.
+NOISE_SAMPLES = 10
 
 
 @dataclass(frozen=True)
@@ -168,6 +168,7 @@ class CycleTracker:
         self.state: ObjectState | None = None
         self.cycles = 0
         self._noise_sq = 0.0
+        self._noise_samples = 0
 
     def update(self, observation: NDArray[np.float64]) -> CycleEvent | None:
         """Take one observation; return the cycle that starts with it, if one does."""
@@ -195,10 +196,14 @@ class CycleTracker:
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
         observed = observation[self._vision].reshape(self._vision_shape)
         origin, rot = self._pose.pose(observed)
-        # How far the corners sit from the fitted rigid pose: a running estimate of the vision
-        # noise, which decides how many poses the velocities are differenced over.
-        residual = observed - (self.prior.tracked_corners @ rot.T + origin)
-        self._noise_sq += NOISE_SMOOTHING * (float(np.mean(residual * residual)) - self._noise_sq)
+        # How far the corners sit from the fitted rigid pose, averaged over the episode's first
+        # NOISE_SAMPLES observations: the vision noise, which decides how many poses the
+        # velocities are differenced over (the noise of an episode does not change).
+        if self._noise_samples < NOISE_SAMPLES:
+            residual = observed - (self.prior.tracked_corners @ rot.T + origin)
+            self._noise_samples += 1
+            mean_sq = float(np.mean(residual * residual))
+            self._noise_sq += (mean_sq - self._noise_sq) / self._noise_samples
         rows = self.layout.palm_rotation_rows(observation)
         palm_rot = np.array(rows)
         com = origin + rot @ self._com
