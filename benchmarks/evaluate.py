@@ -37,14 +37,10 @@ CLI's ``--resume``) reads the file back (:func:`read_results`), drops an incompl
 with a note on stderr, refuses a corrupt file or one of another grid with a ValueError, skips
 the (cell, seed) episodes it holds and appends the others. An episode is identified by every
 column except the outcomes (:data:`OUTCOME_COLUMNS`).
-
-``python -m benchmarks.evaluate_cmd [evaluate options] [--resume]`` is the CLI's ``evaluate``
-with ``--resume`` (:func:`main`).
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import dataclasses
@@ -75,8 +71,8 @@ __all__ = [
     "ROW_COLUMNS",
     "EpisodeError",
     "Progress",
+    "csv_cell",
     "episode_key",
-    "main",
     "make_env",
     "read_results",
     "row_columns",
@@ -341,7 +337,8 @@ class Progress:
         self.stream.flush()
 
 
-def _csv_value(value: Any) -> Any:
+def csv_cell(value: Any) -> Any:
+    """A row value as a CSV cell: None empty, sequences as JSON."""
     if value is None:
         return ""
     if isinstance(value, (list, tuple)):
@@ -619,7 +616,7 @@ def run_grid(
             out_csv = (handle, csv.DictWriter(handle, fieldnames=columns, extrasaction="ignore"))
             out_csv[1].writeheader()
             for row in rows:
-                out_csv[1].writerow({k: _csv_value(row.get(k)) for k in columns})
+                out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
             _sync(handle)
             _sync_dir(csv_file)
         for row in _iter_rows(tasks, workers, start_method, len(grid.seeds)) if tasks else ():
@@ -628,65 +625,7 @@ def run_grid(
                 out_json.write(_dumps(row) + "\n")
                 _sync(out_json)
             if out_csv is not None:
-                out_csv[1].writerow({k: _csv_value(row.get(k)) for k in columns})
+                out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
                 _sync(out_csv[0])
             meter.update(row)
     return rows
-
-
-# --- python -m benchmarks.evaluate_cmd ----------------------------------------------------------
-def _parser() -> argparse.ArgumentParser:
-    """The CLI's ``evaluate`` parser, with ``--resume`` when the CLI does not have it yet."""
-    from benchmarks import cli
-
-    parser = cli._build_parser()
-    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    evaluate = commands.choices["evaluate"]
-    if not any("--resume" in action.option_strings for action in evaluate._actions):
-        evaluate.add_argument(
-            "--resume",
-            action="store_true",
-            help="continue the grid in --out (or --csv): skip the episodes already there",
-        )
-    evaluate.prog = "python -m benchmarks.evaluate_cmd"
-    return evaluate
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m benchmarks.evaluate_cmd``: the CLI's ``evaluate`` with ``--resume``."""
-    from benchmarks import cli
-    from benchmarks.report import success_table
-
-    try:
-        args = _parser().parse_args(sys.argv[1:] if argv is None else list(argv))
-        grid = cli._grid(args)
-        out = args.out if args.out is not None or args.csv is not None else Path("results.jsonl")
-        rows = run_grid(
-            grid,
-            args.workers,
-            jsonl=out,
-            csv_path=args.csv,
-            progress=None if args.quiet else sys.stderr,
-            resume=args.resume,
-        )
-        if rows:
-            print(success_table(rows), end="")
-        written = [str(p) for p in (out, args.csv) if p is not None]
-        print(f"{len(rows)} episodes in {' and '.join(written)}", file=sys.stderr)
-    except cli.UsageError as exc:
-        print(exc, file=sys.stderr)
-        return 2
-    except ValueError as exc:
-        print(f"{cli.PROG} evaluate: error: {exc}", file=sys.stderr)
-        return 2
-    except (EpisodeError, OSError) as exc:
-        print(f"{cli.PROG} evaluate: error: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(f"{cli.PROG} evaluate: interrupted", file=sys.stderr)
-        return 130
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

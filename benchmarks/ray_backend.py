@@ -30,7 +30,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import IO, Any
 
-from benchmarks.evaluate import EpisodeError, Progress, row_columns, run_episode, run_grid
+from benchmarks.evaluate import EpisodeError, Progress, csv_cell, row_columns, run_episode, run_grid
 from benchmarks.grid import CONTROLLERS, Cell, ControllerSpec, Grid, register_controller
 
 __all__ = ["add_arguments", "ray_available", "run_grid_backend", "run_grid_ray", "uses_ray"]
@@ -120,14 +120,6 @@ def _iter_rows(
             ray.cancel(ref, force=True)
 
 
-def _csv_value(value: Any) -> Any:
-    if value is None:
-        return ""
-    if isinstance(value, (list, tuple)):
-        return json.dumps(list(value))
-    return value
-
-
 def run_grid_ray(
     grid: Grid,
     address: str | None = None,
@@ -189,7 +181,7 @@ def run_grid_ray(
                     out_json.write(json.dumps(row) + "\n")
                     out_json.flush()
                 if out_csv is not None:
-                    out_csv[1].writerow({k: _csv_value(row.get(k)) for k in columns})
+                    out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
                     out_csv[0].flush()
                 meter.update(row)
     finally:

@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Step limit of the episodes here (0.6 s of simulation).
 STEPS = 60
 #: The evaluate command with --resume (until palm-roll-bench evaluate has it).
-EVALUATE = [sys.executable, "-m", "benchmarks.evaluate_cmd"]
+EVALUATE = [sys.executable, "-m", "benchmarks.cli", "evaluate"]
 #: The grid of the kill-and-resume test: 12 episodes.
 KILL_ARGS = ["--controllers", "naive", "--faces", "1", "2", "--seeds", "6", "--max-steps", "150"]
 
