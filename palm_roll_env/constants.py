@@ -39,6 +39,7 @@ __all__ = [
     "PALM_SURFACE_TOLERANCE",
     "PALM_THICKNESS",
     "PALM_WIDTH",
+    "START_EDGE_GAP",
     "TABLE_GEOM",
     "TABLE_TOP_Z",
     "TIMESTEP",
@@ -148,6 +149,10 @@ PALM_SURFACE_TOLERANCE: Final[float] = 0.005
 PALM_LENGTH: Final[float] = 0.099
 PALM_WIDTH: Final[float] = 0.084
 PALM_THICKNESS: Final[float] = 0.022
+#: Gap (m) the default start spot of PalmRoll-v0 leaves between the object's wrist-side edge
+#: and the palm's wrist edge (hand z = -PALM_LENGTH / 2): the seeded 2 mm jitter of the spot
+#: plus 1 mm, so that the object starts wholly on the palm with the most room to roll.
+START_EDGE_GAP: Final[float] = 0.003
 
 # --- scene ----------------------------------------------------------------------------------
 #: World height of the table top (m).

@@ -6,6 +6,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from palm_roll_env.constants import PALM_LENGTH, START_EDGE_GAP
+from palm_roll_env.poses import wrist_side_reach
+from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Variation
 from palm_roll_env.roll_env import RollEnv
 
@@ -112,9 +115,12 @@ class PalmRollEnv(RollEnv):
     ## Starting State
 
     Hand palm-up at its home pose, palm horizontal; the object at rest on ``initial_face``
-    with its centre of mass above ``drop_spot`` (default hand (x, z) = (0, -0.02) m, toward the
-    wrist, leaving room to roll toward the fingertips), shifted by up to 2 mm along the palm and
-    turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both).
+    with its centre of mass above ``drop_spot``, shifted by up to 2 mm along the palm and
+    turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both). The
+    default spot is x = 0 and the z that puts the object's wrist-side edge 3 mm inside the
+    palm's wrist edge (``PalmRollEnv.default_drop_spot``; hand z = -0.0265 m for the 4 cm
+    cube), so that the whole palm and the straight fingers lie ahead of it to roll on: a
+    three-face roll of the cube covers 12 cm, more than the 9.9 cm palm.
 
     ## Episode End
 
@@ -155,7 +161,7 @@ class PalmRollEnv(RollEnv):
     | `frame_skip`       | int                      | 10       | physics steps (1 ms) per env step |
     | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
     | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
-    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m) |
+    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m); None: at the palm's wrist edge (see Starting State) |
     | `max_tilt_rate`    | float                    | 3.0      | rate limit of the tilt target, both modes (rad/s) |
     | `tilt_axis`        | float                    | 0.0      | tilt mode: hand z (m) of the line along hand x the palm turns about (the mount slides keep it still); 0 is the mount's hinge through the palm centre |
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
@@ -183,8 +189,19 @@ class PalmRollEnv(RollEnv):
             yaw = float(rng.uniform(-ANGLE_JITTER, ANGLE_JITTER))
         else:
             yaw = variation.drop_angle
-        spot = (self.drop_spot[0] + float(shift[0]), self.drop_spot[1] + float(shift[1]))
+        spot = self.drop_spot or self.default_drop_spot(self._prism, self.initial_face)
+        spot = (spot[0] + float(shift[0]), spot[1] + float(shift[1]))
         self.sim.place_on_palm(self.initial_face, spot=spot, yaw=yaw)
+
+    @staticmethod
+    def default_drop_spot(prism: PrismSpec, face: int) -> tuple[float, float]:
+        """The start spot used when ``drop_spot`` is None: hand (x, z) of the centre of mass.
+
+        x = 0 and z such that the object resting on ``face`` ends :data:`START_EDGE_GAP` short
+        of the palm's wrist edge, which leaves the whole rest of the palm (and the straight
+        fingers) to roll toward the fingertips.
+        """
+        return 0.0, -0.5 * PALM_LENGTH + START_EDGE_GAP + wrist_side_reach(prism, face)
 
     def _task_failure(self) -> bool:
         on_table, on_floor = self.sim.object_touches_world()

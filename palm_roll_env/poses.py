@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from palm_roll_env.prism import PrismSpec
 
-__all__ = ["object_pose_on_palm", "pose_to_qpos", "rotation_about_x"]
+__all__ = ["object_pose_on_palm", "pose_to_qpos", "rotation_about_x", "wrist_side_reach"]
 
 
 def rotation_about_x(angle: float) -> NDArray[np.float64]:
@@ -55,6 +55,22 @@ def object_pose_on_palm(
         rot_in_hand = turn @ rot_in_hand
         origin = com - rot_in_hand @ prism.com
     return palm_pos + palm_rot @ origin, palm_rot @ rot_in_hand
+
+
+def wrist_side_reach(prism: PrismSpec, face: int) -> float:
+    """How far (m) the object reaches from its centre of mass toward the wrist (hand -z).
+
+    The object rests on ``face`` (unturned, as :func:`object_pose_on_palm` with ``yaw`` 0
+    puts it); the answer is the centre of mass's hand z minus the smallest hand z of the
+    cross-section's corners, so an object above the spot ``(x, z)`` covers the palm from
+    ``z - wrist_side_reach`` toward the fingertips.
+    """
+    angle = prism.resting_orientation(face)
+    c, s = np.cos(angle), np.sin(angle)
+    # Hand z of a point (y, z) of the cross-section turned by the resting rotation.
+    corners_z = s * prism.hull_vertices[:, 0] + c * prism.hull_vertices[:, 1]
+    com_z = s * prism.com_yz[0] + c * prism.com_yz[1]
+    return float(com_z - corners_z.min())
 
 
 def pose_to_qpos(pos: NDArray[np.float64], rot: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -105,8 +105,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     action_modes: ClassVar[tuple[str, ...]] = ("full", "tilt")
     #: Largest distance (m) of the object's centre of mass from the palm centre on the hand.
     off_hand_distance: ClassVar[float] = 0.15
-    #: Default drop spot: hand-frame (x, z) of the palm point below the centre of mass.
-    default_drop_spot: ClassVar[tuple[float, float]] = (0.0, -0.02)
 
     def __init__(
         self,
@@ -195,16 +193,18 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 f"choose one of {self.action_modes}"
             )
         self.action_mode = action_mode
-        spot = self.default_drop_spot if drop_spot is None else drop_spot
-        try:
-            spot = tuple(float(v) for v in spot)
-        except (TypeError, ValueError):
-            spot = ()
-        if len(spot) != 2 or not all(math.isfinite(v) and abs(v) < 0.1 for v in spot):
-            raise ValueError(
-                f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) within 0.1 m"
-            )
-        self.drop_spot = (float(spot[0]), float(spot[1]))
+        self.drop_spot: tuple[float, float] | None = None
+        if drop_spot is not None:
+            try:
+                spot = tuple(float(v) for v in drop_spot)
+            except (TypeError, ValueError):
+                spot = ()
+            if len(spot) != 2 or not all(math.isfinite(v) and abs(v) < 0.1 for v in spot):
+                raise ValueError(
+                    f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) within "
+                    "0.1 m, or None for the default"
+                )
+            self.drop_spot = (float(spot[0]), float(spot[1]))
         self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
         self.tilt_axis = _finite("tilt_axis", tilt_axis, minimum=-0.1)
         if self.tilt_axis > 0.15:

@@ -25,9 +25,10 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import palm_roll_env
 from palm_roll_env.catalogue import get_prism, prism_names
-from palm_roll_env.constants import ARM_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, PALM_LENGTH, START_EDGE_GAP
 from palm_roll_env.grasp_roll import GraspRollEnv
-from palm_roll_env.palm_roll import PalmRollEnv
+from palm_roll_env.palm_roll import DROP_JITTER, PalmRollEnv
+from palm_roll_env.poses import wrist_side_reach
 from palm_roll_env.roll_env import AT_REST_TIME, DISTANCE_WEIGHT, DROP_PENALTY, SUCCESS_BONUS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -798,6 +799,39 @@ def test_palm_roll_starts_at_rest_on_the_initial_face(
     assert info["resting_face"] == face
     assert info["on_hand"]
     assert info["at_rest"]
+
+
+@pytest.mark.parametrize("prism", prism_names())
+def test_the_default_start_puts_the_object_at_the_palms_wrist_edge(prism: str) -> None:
+    spec = get_prism(prism)
+    for face in range(spec.n_faces):
+        env = PalmRollEnv(prism=prism, initial_face=face, target_face=(face + 1) % spec.n_faces)
+        env.reset(seed=face)
+        sim = env.sim
+        corners = np.array([[0.0, y, z] for y, z in spec.hull_vertices])
+        palm_pos, palm_rot = sim.palm_pose()
+        obj_pos, obj_rot = sim.object_pose()
+        in_hand = (corners @ obj_rot.T + obj_pos - palm_pos) @ palm_rot
+        # The wrist-most corner sits START_EDGE_GAP inside the palm's wrist edge, give or take
+        # the seeded jitter of the spot and its turn, so the object starts wholly on the palm.
+        back = float(in_hand[:, 2].min())
+        assert back > -0.5 * PALM_LENGTH
+        assert back == pytest.approx(-0.5 * PALM_LENGTH + START_EDGE_GAP, abs=DROP_JITTER + 5e-4)
+        env.close()
+
+
+def test_the_wrist_side_reach_of_a_cube_is_half_its_side_and_follows_its_centre_of_mass() -> None:
+    cube = get_prism("cube")
+    assert [wrist_side_reach(cube, f) for f in range(4)] == pytest.approx([0.02] * 4)
+    shifted = cube.with_changes(com_offset=(0.0, 0.0, 0.005))  # 5 mm along object z
+    reaches = [wrist_side_reach(shifted, f) for f in range(4)]
+    assert sorted(reaches) == pytest.approx([0.015, 0.02, 0.02, 0.025])
+
+
+def test_a_given_drop_spot_overrides_the_default() -> None:
+    env = PalmRollEnv(drop_spot=(0.0, 0.01))
+    env.reset(seed=0)
+    assert env.sim.com_in_hand()[2] == pytest.approx(0.01, abs=DROP_JITTER + 1e-6)
 
 
 def test_a_cube_on_a_flat_palm_never_succeeds_when_the_target_is_another_face(
