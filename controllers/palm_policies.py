@@ -34,6 +34,8 @@ __all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
 #: speed (m/s), held for STALL_TIME (s).
 STALL_SPEED = 0.01
 STALL_TIME = 0.3
+#: Extra tip margin (rad) per restart of a roll that fell short (see PalmExpert._cycle_tilt).
+RETRY_TIP_STEP = 0.05
 
 
 class TiltPolicy:
@@ -131,6 +133,7 @@ class TiltPolicy:
             "target": int(np.argmin(gaps)),
             "theta": 0.0,
             "stalled": 0.0,
+            "restarts": 0,
             "log": [],
         }
 
@@ -150,17 +153,25 @@ class TiltPolicy:
             memory["stalled"] = memory["stalled"] + self.dt if speed < STALL_SPEED else 0.0
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
+                memory["restarts"] += 1
                 event = tracker.restart()
         if event is not None:
             if event.first and event.landing_face == target:
                 memory["theta"] = 0.0  # already resting on the target
             else:
-                memory["theta"] = self._cycle_tilt(event, target, state.palm_tilt)
+                memory["theta"] = self._cycle_tilt(
+                    event, target, state.palm_tilt, memory["restarts"]
+                )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
         return memory["theta"]
 
-    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
-        """The palm tilt (rad) for the cycle that starts with ``event``."""
+    def _cycle_tilt(
+        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+    ) -> float:
+        """The palm tilt (rad) for the cycle that starts with ``event``.
+
+        ``restarts`` counts the times the episode's object stopped short and was tipped again.
+        """
         raise NotImplementedError
 
 
@@ -170,6 +181,9 @@ class PalmExpert(TiltPolicy):
     At the start of every contact cycle it solves eqs. 4-8 for the smallest tilt that carries
     the object over the next apex, or, on the cycle that lands on the target face, for a tilt
     that stops it there (E1 < 0); see :func:`controllers.palm_tilt.tilt_for_next_cycle`.
+    An object that stops short of the target (it stood still for STALL_TIME) is tipped again
+    from where it rests by the first-cycle rule, each restart RETRY_TIP_STEP further past the
+    tip-over tilt (within the friction bound).
 
     Args:
         env: The environment.
@@ -231,10 +245,18 @@ class PalmExpert(TiltPolicy):
             self.epsilons = [resolve_epsilon(epsilon)] * self.n_faces
         self.epsilon = epsilon
 
-    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
+    def _cycle_tilt(
+        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+    ) -> float:
         face = event.landing_face
         last = not event.first and face == target
         margins = self.margins
+        if event.first and restarts:
+            # The object stopped short: tipping it again as before may only bring it back
+            # to the same stop (it crept over the apex and laying the palm flat rolled it
+            # back), so each restart tips it RETRY_TIP_STEP further.
+            tip = min(margins.tip_margin + restarts * RETRY_TIP_STEP, 0.25 * math.pi)
+            margins = replace(margins, tip_margin=tip)
         if last and self.stop_at == "nearest":
             rest = min(max(tilt_now, margins.theta_min), margins.theta_max)
             margins = replace(margins, rest_tilt=rest)
@@ -267,7 +289,9 @@ class NaiveTilt(TiltPolicy):
         super().__init__(env)
         self.margin = margin
 
-    def _cycle_tilt(self, event: CycleEvent, target: int, tilt_now: float) -> float:
+    def _cycle_tilt(
+        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+    ) -> float:
         if not event.first and event.landing_face == target:
             return 0.0
         phi1 = self.prism.cycle_geometry(event.landing_face).phi1

@@ -10,9 +10,11 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from controllers import NaiveTilt, PalmExpert
-from controllers.cycle_tracking import CycleTracker
+from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonCache
 from controllers.epsilon_loop import calibrate_epsilon_in_loop
+from controllers.palm_policies import RETRY_TIP_STEP
+from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
 
 #: The closed-loop epsilon of the 0.5 kg cube is about 0.17; a fixed value keeps tests fast.
@@ -117,3 +119,20 @@ def test_the_closed_loop_calibration_is_cached(tmp_path) -> None:
     assert sum(len(s) for s in first.samples) > 0
     again = calibrate_epsilon_in_loop(prism, iterations=1, cache=cache)
     assert again.from_cache and again.per_face == pytest.approx(first.per_face)
+
+
+def test_each_restart_of_a_roll_that_fell_short_tips_the_object_further() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
+    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    event = CycleEvent(landing_face=1, first=True, energy=0.0)
+    tilts = [policy._cycle_tilt(event, 2, 0.0, restarts=n) for n in range(3)]
+    tip_over = np.pi / 4  # the cube's
+    assert tilts[0] == pytest.approx(tip_over + policy.margins.tip_margin)
+    assert tilts[1] == pytest.approx(tilts[0] + RETRY_TIP_STEP)
+    # ... and never past the friction bound (atan(1.5) less its margin, 53.4 deg here).
+    cap = allowed_tilt_range(policy.mu, policy.margins)[1]
+    assert tilts[2] == pytest.approx(min(tilts[0] + 2 * RETRY_TIP_STEP, cap))
+    assert tilts[2] == pytest.approx(cap)
+    # Rolling on from a moving start is not a restart: the extra margin is for tipping only.
+    moving = CycleEvent(landing_face=1, first=False, energy=0.01)
+    assert policy._cycle_tilt(moving, 3, 0.3, restarts=2) == policy._cycle_tilt(moving, 3, 0.3)
