@@ -125,14 +125,14 @@ def test_each_restart_of_a_roll_that_fell_short_tips_the_object_further() -> Non
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
     policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
     event = CycleEvent(landing_face=1, first=True, energy=0.0)
-    tilts = [policy._cycle_tilt(event, 2, 0.0, restarts=n) for n in range(3)]
+    tilts = [policy._cycle_tilt(event, 2, 0.0, restarts=n) for n in range(4)]
     tip_over = np.pi / 4  # the cube's
     assert tilts[0] == pytest.approx(tip_over + policy.margins.tip_margin)
-    assert tilts[1] == pytest.approx(tilts[0] + RETRY_TIP_STEP)
-    # ... and never past the friction bound (atan(1.5) less its margin, 53.4 deg here).
+    np.testing.assert_allclose(np.diff(tilts[:3]), RETRY_TIP_STEP)
+    # ... and never past the friction bound (atan(1.5) = 56.3 deg).
     cap = allowed_tilt_range(policy.mu, policy.margins)[1]
-    assert tilts[2] == pytest.approx(min(tilts[0] + 2 * RETRY_TIP_STEP, cap))
-    assert tilts[2] == pytest.approx(cap)
+    assert tilts[0] + 3 * RETRY_TIP_STEP > cap
+    assert tilts[3] == pytest.approx(cap)
     # Rolling on from a moving start is not a restart: the extra margin is for tipping only.
     moving = CycleEvent(landing_face=1, first=False, energy=0.01)
     assert policy._cycle_tilt(moving, 3, 0.3, restarts=2) == policy._cycle_tilt(moving, 3, 0.3)

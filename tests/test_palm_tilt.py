@@ -37,6 +37,8 @@ SIDE = 0.04  # a 40 mm cube
 D_CUBE = SIDE / math.sqrt(2.0)
 QUARTER = math.pi / 4.0
 NO_MARGINS = TiltMargins(energy_margin=0.0, stop_margin=0.0, tip_margin=0.0, friction_margin=0.0)
+#: The defaults with 0.05 rad kept below the friction bound (the default keeps none).
+FRICTION_MARGIN = TiltMargins(friction_margin=0.05)
 
 
 @dataclass(frozen=True)
@@ -275,7 +277,7 @@ def test_unreachable_apex_is_flagged_never_and_takes_the_friction_limit():
     # a long d1, almost no energy kept in the impact, and mu = 0.3 (atan = 16.7 deg):
     # the tip-over tilt 70 deg is far beyond friction, the energy never suffices
     geometry = Cycle(d0=0.01, d1=0.05, phi0=math.radians(60), phi1=math.radians(20))
-    decision = decide(geometry, epsilon=0.01, mu=0.3)
+    decision = decide(geometry, epsilon=0.01, mu=0.3, margins=FRICTION_MARGIN)
     assert decision.status is TiltStatus.NEVER
     assert not decision.ok
     assert decision.feasible == ()
@@ -328,19 +330,23 @@ def test_first_cycle_with_a_push_solves_eq_8_with_the_margin():
 
 
 def test_first_cycle_at_rest_with_mu_one_is_infeasible_under_the_friction_margin():
-    # atan(1) = 45 deg is exactly the tilt the cube needs; the 0.05 rad friction margin forbids it
-    decision = decide(first=True, mu=1.0)
+    # atan(1) = 45 deg is exactly the tilt the cube needs; a 0.05 rad friction margin forbids it
+    decision = decide(first=True, mu=1.0, margins=FRICTION_MARGIN)
     assert decision.status is TiltStatus.NEVER
     assert decision.theta == pytest.approx(QUARTER - 0.05)
     # without margins the friction limit itself is allowed (tan(theta) <= mu is not strict)
     exact = decide(first=True, mu=1.0, margins=NO_MARGINS)
     assert exact.status is TiltStatus.FEASIBLE
     assert exact.theta == pytest.approx(QUARTER)
+    # the default margins keep the bound but want tip_margin past 45 deg: never, at the bound
+    default = decide(first=True, mu=1.0)
+    assert default.status is TiltStatus.NEVER
+    assert default.theta == pytest.approx(QUARTER)
     # a small push at release makes it feasible below the margin:
     # E0 >= m g d1 (1 - sin(45 deg + hi)) + margin
     hi = QUARTER - 0.05
     e0 = MASS * G * D_CUBE * ((1 - math.sin(QUARTER + hi)) + 0.05) * 1.01
-    pushed = decide(E0=e0, first=True, mu=1.0)
+    pushed = decide(E0=e0, first=True, mu=1.0, margins=FRICTION_MARGIN)
     assert pushed.status is TiltStatus.FEASIBLE
     assert pushed.theta <= hi
 
@@ -462,8 +468,9 @@ def test_friction_bound_is_atan_mu():
 
 
 def test_allowed_range_is_capped_by_reach_and_friction():
-    margins = TiltMargins()
+    margins = FRICTION_MARGIN
     assert allowed_tilt_range(1.5, margins) == pytest.approx((0.0, math.atan(1.5) - 0.05))
+    assert allowed_tilt_range(1.5, TiltMargins()) == pytest.approx((0.0, math.atan(1.5)))
     assert allowed_tilt_range(100.0, margins) == pytest.approx((0.0, math.radians(60)))
     # a flat palm is friction-safe whatever mu
     assert allowed_tilt_range(0.01, margins) == (0.0, 0.0)
