@@ -13,11 +13,16 @@ they never see the simulator's true pose. :class:`PoseEstimator` is the same fit
 set of model points, for the step path: it centres them once and skips the argument checks.
 
 The fit runs in the step path of the environments and of the controllers, so it is written out
-here rather than called through ``Rotation``: the same operations in the same order as SciPy's
-(the SVD of the same 3x3 matrix, the same quaternion round trip, in double precision), which
-gives bit-for-bit the same rotation at a fraction of the cost. Degenerate point sets (where
-SciPy warns that the rotation is not uniquely defined) and non-finite points go through SciPy
-itself, for its warning and errors.
+here rather than called through ``Rotation``. The tracked corners of the default sensor (any
+three, or more on one face) are coplanar, and then the fit has a closed form with no SVD: with
+``a_i`` the corners' coordinates in an orthonormal basis (e1, e2) of their plane (found once),
+the images ``R e1, R e2`` are the orthonormal polar factor of ``C = sum_i (q_i - mean q) a_i^T``,
+``C (C^T C)^(-1/2)``, the 2x2 inverse square root in closed form, and ``R n = R e1 x R e2`` for
+the plane's normal n. That is the Kabsch rotation (SciPy's answer) in exact arithmetic; in
+floating point the two agree to rounding (about 1e-15). Corners that are not coplanar go through
+the SVD of the 3x3 cross-covariance and SciPy's quaternion round trip, written out. Degenerate
+point sets (where SciPy warns that the rotation is not uniquely defined) and non-finite points
+go through SciPy itself, for its warning and errors.
 """
 
 from __future__ import annotations
@@ -79,18 +84,25 @@ def estimate_pose(
         )
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise ValueError("estimate_pose got NaN or inf among the points")
-    p_mean = p.mean(axis=0)
-    q_mean = np.add.reduce(q, 0) / len(q)  # = q.mean(axis=0), bit for bit
-    rot = PoseEstimator._rotation((p - p_mean).tolist(), q, q_mean)
-    if rot is None:  # degenerate: SciPy warns
-        return _scipy_pose(p, q)
-    return q_mean - rot @ p_mean, rot
+    global _last_estimator
+    estimator = _last_estimator
+    if estimator is None or estimator._shape != p.shape or estimator._key != p.tobytes():
+        estimator = _last_estimator = PoseEstimator(p)
+    return estimator.pose(q)
 
 
-def _scipy_pose(
-    p: NDArray[np.float64], q: NDArray[np.float64]
+def _scipy_fit(
+    model_points: NDArray[np.float64], observed: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The fit through SciPy's ``Rotation.align_vectors`` (the reference the fast path follows)."""
+    """The fit through SciPy's ``Rotation.align_vectors`` (the reference the fast paths follow).
+
+    For the points the fast paths leave to SciPy: it warns on degenerate sets and raises on
+    non-finite points (with estimate_pose's message).
+    """
+    p = np.asarray(model_points, dtype=float)
+    q = np.asarray(observed, dtype=float)
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+        raise ValueError("estimate_pose got NaN or inf among the points")
     p_mean, q_mean = p.mean(axis=0), q.mean(axis=0)
     rotation, _ = Rotation.align_vectors(q - q_mean, p - p_mean)
     rot = rotation.as_matrix()
@@ -141,18 +153,27 @@ def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
 #: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation), as bytes
 #: and a private copy. The environment fits the vision block of every observation and a
 #: controller fed that observation fits the same block again; this one-entry memo of a pure
-#: function gives the second caller a copy of the first's rotation instead of a second SVD.
+#: function gives the second caller a copy of the first's rotation instead of a second fit.
 _last_fit: tuple[bytes, bytes, NDArray[np.float64]] | None = None
+#: The estimator :func:`estimate_pose` made last (it is called with the same model points).
+_last_estimator: PoseEstimator | None = None
+#: Centred model points whose smallest singular value is below this share of the largest are
+#: coplanar (the closed-form fit); three points always are.
+_COPLANAR = 1e-9
+#: The closed-form fit hands over to the SVD when det(C^T C) / trace(C^T C)^2 is below this,
+#: i.e. the observed points are close to collinear (ratio of singular values below ~1e-8).
+_WELL_POSED = 1e-16
 
 
 class PoseEstimator:
-    """:func:`estimate_pose` for one fixed set of model points, centred once.
+    """:func:`estimate_pose` for one fixed set of model points, prepared once.
 
-    ``rotation(observed)`` and ``pose(observed)`` give exactly what
-    ``estimate_pose(model_points, observed)`` gives, without re-checking the shapes (the caller
-    guarantees a (k, 3) float array); non-finite points still raise its ValueError. The last
-    rotation fitted (by any estimator of the same model points) is remembered, so fitting the
-    same points twice in a row costs one SVD.
+    ``rotation(observed)`` and ``pose(observed)`` give what ``estimate_pose(model_points,
+    observed)`` gives, without re-checking the shapes (the caller guarantees a (k, 3) float
+    array); non-finite points still raise its ValueError. Coplanar model points (the plane's
+    basis found once) take the closed-form fit of the module docstring, others the SVD. The
+    last rotation fitted (by any estimator of the same model points) is remembered, so fitting
+    the same points twice in a row costs one fit.
     """
 
     def __init__(self, model_points: NDArray[np.float64]) -> None:
@@ -167,6 +188,14 @@ class PoseEstimator:
         self._p_rows = self._p_centred.tolist()
         self._key = p.tobytes()
         self._shape = p.shape
+        #: Coplanar points: their plane coordinates (a_i1, a_i2) and the basis e1, e2, n.
+        self._plane: tuple[list[list[float]], list[float], list[float], list[float]] | None = None
+        _, s, vh = np.linalg.svd(self._p_centred)
+        if s[0] > 0.0 and s[2] <= _COPLANAR * s[0]:
+            e1, e2 = vh[0], vh[1]
+            normal = np.cross(e1, e2)
+            coords = np.stack((self._p_centred @ e1, self._p_centred @ e2), axis=1)
+            self._plane = (coords.tolist(), e1.tolist(), e2.tolist(), normal.tolist())
 
     def _fit(
         self, observed: NDArray[np.float64], q_mean: NDArray[np.float64] | None
@@ -177,7 +206,11 @@ class PoseEstimator:
         last = _last_fit
         if key is not None and last is not None and last[1] == key and last[0] == self._key:
             return last[2].copy()
-        rot = self._rotation(self._p_rows, observed, q_mean)
+        rot = None
+        if self._plane is not None and key is not None:
+            rot = self._planar_rotation(observed, q_mean)
+        if rot is None:
+            rot = self._rotation(self._p_rows, observed, q_mean)
         if rot is not None and key is not None and observed.dtype == np.float64:
             _last_fit = (self._key, key, rot.copy())
         return rot
@@ -186,7 +219,7 @@ class PoseEstimator:
         """The fitted 3x3 rotation."""
         rot = self._fit(observed, None)
         if rot is None:
-            return estimate_pose(self.model_points, observed)[1]
+            return _scipy_fit(self.model_points, observed)[1]
         return rot
 
     def pose(
@@ -196,8 +229,72 @@ class PoseEstimator:
         q_mean = np.add.reduce(observed, 0) / len(observed)
         rot = self._fit(observed, q_mean)
         if rot is None:
-            return estimate_pose(self.model_points, observed)
+            return _scipy_fit(self.model_points, observed)
         return q_mean - rot @ self._p_mean, rot
+
+    def _planar_rotation(
+        self, q: NDArray[np.float64], q_mean: NDArray[np.float64] | None
+    ) -> NDArray[np.float64] | None:
+        """The closed-form fit for coplanar model points (module docstring); None: use the SVD.
+
+        None when the points are not finite or the observed ones are close to collinear.
+        """
+        plane = self._plane
+        assert plane is not None
+        coords, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
+        rows = q.tolist()
+        if q_mean is None:
+            x = y = z = 0.0
+            for qx, qy, qz in rows:
+                x += qx
+                y += qy
+                z += qz
+            k = len(rows)
+            mx, my, mz = x / k, y / k, z / k
+        else:
+            mx, my, mz = q_mean.tolist()
+        # C = sum_i (q_i - mean q) a_i^T, by its two columns c and d.
+        c0 = c1 = c2 = d0 = d1 = d2 = 0.0
+        for (qx, qy, qz), (a1, a2) in zip(rows, coords, strict=True):
+            qx -= mx
+            qy -= my
+            qz -= mz
+            c0 += qx * a1
+            c1 += qy * a1
+            c2 += qz * a1
+            d0 += qx * a2
+            d1 += qy * a2
+            d2 += qz * a2
+        # G = C^T C; G^(-1/2) = adj(G + sI) / (s t), s = sqrt(det G), t = sqrt(tr G + 2 s).
+        gcc = c0 * c0 + c1 * c1 + c2 * c2
+        gdd = d0 * d0 + d1 * d1 + d2 * d2
+        gcd = c0 * d0 + c1 * d1 + c2 * d2
+        det = gcc * gdd - gcd * gcd
+        trace = gcc + gdd
+        if not det > _WELL_POSED * trace * trace:  # also False for NaN
+            return None
+        s = math.sqrt(det)
+        f = 1.0 / (s * math.sqrt(trace + 2.0 * s))
+        hcc = (gdd + s) * f
+        hdd = (gcc + s) * f
+        hcd = gcd * f
+        # R e1 = u, R e2 = v (the polar factor C G^(-1/2)), R n = u x v.
+        u0, u1, u2 = c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd
+        v0, v1, v2 = d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd
+        w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+        return np.array(
+            [
+                u0 * e10 + v0 * e20 + w0 * n0,
+                u0 * e11 + v0 * e21 + w0 * n1,
+                u0 * e12 + v0 * e22 + w0 * n2,
+                u1 * e10 + v1 * e20 + w1 * n0,
+                u1 * e11 + v1 * e21 + w1 * n1,
+                u1 * e12 + v1 * e22 + w1 * n2,
+                u2 * e10 + v2 * e20 + w2 * n0,
+                u2 * e11 + v2 * e21 + w2 * n1,
+                u2 * e12 + v2 * e22 + w2 * n2,
+            ]
+        ).reshape(3, 3)
 
     @staticmethod
     def _rotation(

@@ -100,7 +100,7 @@ def test_perf_refuses_an_unknown_controller(capsys: pytest.CaptureFixture[str]) 
     assert "nobody" in capsys.readouterr().err
 
 
-# --- the fast paths compute exactly what the plain formulas compute ---------------------------
+# --- the fast paths compute what the plain formulas compute (to rounding) ---------------------
 def _scipy_pose(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p_mean, q_mean = p.mean(axis=0), q.mean(axis=0)
     rotation, _ = Rotation.align_vectors(q - q_mean, p - p_mean)
@@ -108,17 +108,37 @@ def _scipy_pose(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return q_mean - rot @ p_mean, rot
 
 
-def test_the_pose_fit_is_bit_for_bit_scipys_kabsch() -> None:
+def test_the_pose_fit_is_scipys_kabsch_to_rounding() -> None:
     rng = np.random.default_rng(0)
     for i in range(300):
         p = rng.normal(size=(3 + i % 4, 3)) * 0.03
+        if i % 5 == 1:
+            p[:, 2] = 0.01  # coplanar corners of more than three: the closed form too
         turn = Rotation.random(random_state=i).as_matrix()
         q = p @ turn.T + rng.normal(size=3) + rng.normal(size=p.shape) * 0.001 * (i % 3)
         expected = _scipy_pose(p, q)
         for got in (estimate_pose(p, q), PoseEstimator(p).pose(q)):
-            assert got[0].tobytes() == expected[0].tobytes()
-            assert got[1].tobytes() == expected[1].tobytes()
-        assert PoseEstimator(p).rotation(q).tobytes() == expected[1].tobytes()
+            np.testing.assert_allclose(got[0], expected[0], rtol=0, atol=1e-11)
+            np.testing.assert_allclose(got[1], expected[1], rtol=0, atol=1e-11)
+        np.testing.assert_allclose(PoseEstimator(p).rotation(q), expected[1], rtol=0, atol=1e-11)
+
+
+def test_the_fit_of_a_sensors_corners_is_a_rotation_equal_to_scipys() -> None:
+    from palm_roll_env import VisionSensor
+    from palm_roll_env.catalogue import get_prism
+
+    rng = np.random.default_rng(4)
+    for name in ("cube", "star", "trapezoid"):
+        for count in (3, 4, 6):
+            sensor = VisionSensor(get_prism(name).vertices3d(), count, 0.0)
+            p = sensor.model_points
+            for i in range(50):
+                turn = Rotation.random(random_state=i).as_matrix()
+                q = p @ turn.T + [0.1, 0.0, 0.6] + rng.normal(size=p.shape) * 0.002 * (i % 2)
+                rot = PoseEstimator(p).rotation(q)
+                np.testing.assert_allclose(rot, _scipy_pose(p, q)[1], rtol=0, atol=1e-14)
+                np.testing.assert_allclose(rot @ rot.T, np.eye(3), rtol=0, atol=1e-14)
+                assert np.linalg.det(rot) > 0.0
 
 
 def test_the_pose_fit_keeps_scipys_warning_and_errors() -> None:
@@ -166,7 +186,7 @@ def test_the_pose_memo_hands_out_copies_of_the_fit_it_would_compute() -> None:
     rng = np.random.default_rng(2)
     p = rng.normal(size=(4, 3)) * 0.03
     q = p @ Rotation.random(random_state=3).as_matrix().T + 0.2
-    fresh = PoseEstimator._rotation(PoseEstimator(p)._p_rows, q)
+    fresh = PoseEstimator._rotation(PoseEstimator(p)._p_rows, q)  # not coplanar: the SVD
     assert fresh is not None
     first = PoseEstimator(p).rotation(q)
     again = PoseEstimator(p.copy()).rotation(q.copy())  # the memo: another estimator, same points
@@ -174,7 +194,9 @@ def test_the_pose_memo_hands_out_copies_of_the_fit_it_would_compute() -> None:
     first[:] = 0.0  # the caller's array, not the memo's
     assert PoseEstimator(p).pose(q)[1].tobytes() == fresh.tobytes()
     other = q + 1e-3
-    assert PoseEstimator(p).rotation(other).tobytes() == _scipy_pose(p, other)[1].tobytes()
+    np.testing.assert_allclose(
+        PoseEstimator(p).rotation(other), _scipy_pose(p, other)[1], rtol=0, atol=1e-13
+    )
 
 
 def test_a_single_observation_gets_the_batch_paths_actions() -> None:
