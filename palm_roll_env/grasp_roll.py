@@ -99,6 +99,6 @@ class GraspRollEnv(RollEnv):
 
     def _task_failure(self) -> bool:
         on_table, on_floor = self.sim.object_touches_world()
-        far = float(np.linalg.norm(self.sim.com_in_hand())) > self.off_hand_distance
+        far = self.sim.com_distance() > self.off_hand_distance
         late = on_table and self.sim.data.time > TABLE_TIME_LIMIT
         return on_floor or far or late

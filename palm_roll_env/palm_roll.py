@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import numpy as np
-
 from palm_roll_env.randomization import Variation
 from palm_roll_env.roll_env import RollEnv
 
@@ -188,7 +186,7 @@ class PalmRollEnv(RollEnv):
 
     def _task_failure(self) -> bool:
         on_table, on_floor = self.sim.object_touches_world()
-        far = float(np.linalg.norm(self.sim.com_in_hand())) > self.off_hand_distance
+        far = self.sim.com_distance() > self.off_hand_distance
         return on_table or on_floor or far
 
     def __init__(self, **kwargs: Any) -> None:

@@ -290,6 +290,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._slide_x_id = int(sim.actuator_ids[_SLIDE_X])
         self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
         self._tilt_mid = float(self._ctrl_mid[_TILT])
+        self._full = self.action_mode == "full"
+        #: The prism whose inertia _inertia_rows holds (upper triangle, object frame).
+        self._inertia_of: PrismSpec | None = None
+        self._inertia_rows = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self._tilt_half = float(self._ctrl_half[_TILT])
         #: Flat 9-vectors of the palm's and the object's orientation (for mju_mat2Quat).
         self._palm_xmat = data.site_xmat[sim.palm_site]
@@ -304,11 +308,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._pose_estimator = PoseEstimator(self.sensor.model_points)
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
+        #: MuJoCo's (angular, linear) object velocity, written by mj_objectVelocity.
         self._velocity = np.zeros(6)
-        #: Linear and angular parts of MuJoCo's (angular, linear) object velocity.
-        self._linear, self._angular = self._velocity[3:], self._velocity[:3]
         self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
-        self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
         cls = type(self)
         # The step takes the reward from the info's terms unless a subclass changes the rule.
         self._plain_reward = (
@@ -434,13 +436,13 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             raise RuntimeError("call reset() before step()")
         shape = self.action_space.shape
         if type(action) is np.ndarray and action.shape == shape:
-            a = action.astype(np.float64)  # = np.asarray(..., float64).reshape(-1), a copy
+            a = action  # _apply_action reads it and never writes to it
         else:
             a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != shape:
-            raise ValueError(
-                f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
-            )
+            if a.shape != shape:
+                raise ValueError(
+                    f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
+                )
         self._apply_action(a)
         sim = self.sim
         if self._perturber is not None:
@@ -480,15 +482,21 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             info,
         )
 
-    def _apply_action(self, a: NDArray[np.float64]) -> None:
-        """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0)."""
+    def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
+        """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0); ``a`` is kept.
+
+        Float32 actions are clipped in float32, which is exact, and widened to float64 exactly
+        where they meet the float64 control ranges.
+        """
         tilt_step = self._tilt_step
-        if self.action_mode == "full":
-            a = np.minimum(np.maximum(a, -1.0), 1.0)  # NaN stays NaN here ...
+        if self._full:
+            a = np.maximum(a, -1.0)  # a new array; NaN stays NaN here ...
+            np.minimum(a, 1.0, out=a)
             if math.isnan(np.add.reduce(a)):
                 a[np.isnan(a)] = 0.0  # ... and becomes 0 (inf was clipped to +-1)
-            ctrl = self._ctrl_mid + a * self._ctrl_half
-            change = float(ctrl[_TILT]) - self._tilt_target
+            ctrl = a * self._ctrl_half
+            ctrl += self._ctrl_mid
+            change = ctrl.item(_TILT) - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
             ctrl[_TILT] = self._tilt_target
             self._ctrl[self._actuators] = ctrl
@@ -527,8 +535,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         vertices = self.sensor.measure(sim._object_pos, sim._object_rot, self.np_random)
         palm_quat = np.empty(4)
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
-        est_rot = self._pose_estimator.rotation(vertices)
-        angle = roll_angle(sim._palm_rot_t @ est_rot)
+        # roll_angle(palm_rot.T @ est_rot) from the estimate's y column and the palm's y, z.
+        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation(vertices).ravel().tolist()
+        _, p01, p02, _, p11, p12, _, p21, p22 = self._palm_xmat.tolist()
+        angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views
         if joints is None:
             joints = (
@@ -597,16 +607,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
     ) -> dict[str, Any]:
         sim = self.sim
-        body = sim.object_body
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self._object_xmat)
         raw = self._velocity
-        mujoco.mj_objectVelocity(sim.model, sim.data, self._body_type, body, raw, 0)
-        velocity = raw[self._velocity_order]
-        linear, angular = self._linear, self._angular
-        speed_sq = linear.dot(linear)
+        mujoco.mj_objectVelocity(sim.model, sim.data, self._body_type, sim.object_body, raw, 0)
+        w0, w1, w2, v0, v1, v2 = raw.tolist()  # MuJoCo's order: angular, then linear
+        velocity = np.array([v0, v1, v2, w0, w1, w2])
+        speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
-        spin = math.sqrt(angular.dot(angular))
+        spin = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         face = sim.resting_face()
         contacts, on_table, on_floor, held = sim._contact_summary()
         # Resting on the hand: supported from below by the palm or the straight fingers only,
@@ -616,12 +625,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
         at_rest = self._rest_steps * self.dt >= AT_REST_TIME
         success = bool(at_rest and face == self.target_face and not unstable and not dropped)
-        # Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia.
-        rot = sim._object_rot
-        inertia = rot @ self._prism.inertia @ rot.T
-        energy = 0.5 * (self._prism.mass * float(speed_sq) + float(angular @ inertia @ angular))
-        z0, z1, z2 = sim._palm_rot_t[2].tolist()  # hand +z in the world
-        tilt = math.atan2(-z2, math.hypot(z0, z1))
+        energy = self._kinetic_energy(speed_sq, (w0, w1, w2))
+        tilt = self._palm_tilt()
         pos = sim._object_pos.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
         # finite arrays as they are, so testing a sum is enough.
@@ -658,7 +663,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> dict[str, float]:
         """:meth:`reward_terms` of one goal pair against this env's desired goal, in floats.
 
-        The same operations in the same order as the array version, hence the same numbers.
+        The same operations in the same order as the array version, hence the same numbers
+        (``np.arctan2``, not ``math.atan2``, which may round differently), so that
+        :meth:`compute_reward` reproduces the step's reward exactly.
         """
         a0, a1 = achieved_goal.tolist()
         d0, d1 = self._desired
@@ -672,15 +679,29 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "reward_drop": -DROP_PENALTY * dropped,
         }
 
-    def _kinetic_energy(self, velocity: NDArray[np.float64], rot: NDArray[np.float64]) -> float:
-        """Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia."""
-        inertia = rot @ self._prism.inertia @ rot.T
-        v, w = velocity[:3], velocity[3:]
-        return 0.5 * (self._prism.mass * float(v @ v) + float(w @ inertia @ w))
+    def _kinetic_energy(self, speed_sq: float, angular: tuple[float, float, float]) -> float:
+        """Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia.
+
+        ``w^T (R I_body R^T) w`` is taken as ``b^T I_body b`` with ``b = R^T w``, the angular
+        velocity in the object frame (the same number, fewer operations).
+        """
+        w0, w1, w2 = angular
+        prism = self._prism
+        if prism is not self._inertia_of:  # a new episode's object: its inertia, as floats
+            (i00, i01, i02), (_, i11, i12), (_, _, i22) = prism.inertia.tolist()
+            self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._object_xmat.tolist()
+        b0 = r00 * w0 + r10 * w1 + r20 * w2
+        b1 = r01 * w0 + r11 * w1 + r21 * w2
+        b2 = r02 * w0 + r12 * w1 + r22 * w2
+        (i00, i01, i02), (i11, i12, i22) = self._inertia_rows
+        spin = i00 * b0 * b0 + i11 * b1 * b1 + i22 * b2 * b2
+        spin += 2.0 * (i01 * b0 * b1 + i02 * b0 * b2 + i12 * b1 * b2)
+        return 0.5 * (prism.mass * speed_sq + spin)
 
     def _palm_tilt(self) -> float:
         """The palm's tilt: the angle of hand +z below the horizontal (the paper's theta)."""
-        z0, z1, z2 = self.sim._palm_rot_t[2].tolist()  # hand +z in the world
+        _, _, z0, _, _, z1, _, _, z2 = self._palm_xmat.tolist()  # hand +z: the third column
         return math.atan2(-z2, math.hypot(z0, z1))
 
     # --- simulation health -----------------------------------------------------------------

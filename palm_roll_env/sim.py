@@ -8,11 +8,14 @@ precomputed index arrays only, so that nothing in the step path spells a name.
 The environments read the state several times per step (contacts for the reward, the success
 test and the task's failure test, say). Between :meth:`HandSim.begin_readout` and
 :meth:`HandSim.end_readout` the object's contacts are worked out once and reused; outside such
-a bracket every call reads MuJoCo's data afresh.
+a bracket every call reads MuJoCo's data afresh. The readings of one step work on the few
+numbers they need as Python floats (a handful of contacts, a 3x3 rotation), which costs less
+than NumPy calls on such small arrays; they agree with the matrix formulas to rounding.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -69,7 +72,10 @@ class HandSim:
     """
 
     def __init__(self, prism: PrismSpec, variation: ShapeVariation | None = None) -> None:
-        self._memo: dict[str, object] | None = None
+        #: Inside a readout bracket: the contact summary and contacts worked out so far.
+        self._reading = False
+        self._summary: tuple[int, bool, bool, bool] | None = None
+        self._contacts: tuple[NDArray[np.intp], NDArray[np.float64]] | None = None
         self.prism = prism
         self.variation = variation or ShapeVariation()
         self.model = build_model(prism, self.variation)
@@ -130,19 +136,21 @@ class HandSim:
         self._prism = prism
         #: Outward face normals in the object frame, rolling order (for resting_face).
         self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in prism.faces])
+        self._normal_rows = [(float(f.normal[0]), float(f.normal[1])) for f in prism.faces]
 
     # --- a readout of one state -----------------------------------------------------------
     def begin_readout(self) -> None:
         """Reuse what is worked out from the state until :meth:`end_readout` (same state)."""
-        self._memo = {}
+        self._reading = True
+        self._summary = self._contacts = None
 
     def end_readout(self) -> None:
         """Read MuJoCo's data afresh again at every call."""
-        self._memo = None
+        self._reading = False
+        self._summary = self._contacts = None
 
     def _state_changed(self) -> None:
-        if self._memo is not None:
-            self._memo = {}
+        self._summary = self._contacts = None
 
     # --- state --------------------------------------------------------------------------
     def reset_palm_up(self) -> None:
@@ -225,6 +233,10 @@ class HandSim:
         """The object's centre of mass in the hand frame."""
         return self._palm_rot_t @ (self._object_com - self._palm_pos)
 
+    def com_distance(self) -> float:
+        """Distance (m) of the object's centre of mass from the palm centre (``|com_in_hand|``)."""
+        return math.dist(self._object_com.tolist(), self._palm_pos.tolist())
+
     def object_rot_in_hand(self) -> NDArray[np.float64]:
         """Orientation of the object frame in the hand frame."""
         return self._palm_rot_t @ self._object_rot
@@ -232,10 +244,20 @@ class HandSim:
     def resting_face(self) -> int:
         """The face of the object that points most nearly into the palm.
 
-        See :func:`palm_roll_env.poses.resting_face`; the face normals are kept per prism.
+        See :func:`palm_roll_env.poses.resting_face`; the face normals are kept per prism. Face
+        f's outward normal (0, ny, nz) in the object frame has the hand-y component
+        ``ny u1 + nz u2`` with ``u = R_object^T n_palm``; the first face with the least wins.
         """
-        down = self._normals @ (self._palm_rot_t @ self._object_rot).T
-        return int(down[:, 1].argmin())
+        _, o01, o02, _, o11, o12, _, o21, o22 = self._object_rot.ravel().tolist()
+        n0, n1, n2 = self._palm_normal.tolist()
+        u1 = o01 * n0 + o11 * n1 + o21 * n2
+        u2 = o02 * n0 + o12 * n1 + o22 * n2
+        best, lowest = 0, math.inf
+        for face, (ny, nz) in enumerate(self._normal_rows):
+            down = ny * u1 + nz * u2
+            if down < lowest:
+                best, lowest = face, down
+        return best
 
     def object_velocity(self) -> NDArray[np.float64]:
         """World linear velocity of the object's centre of mass and its angular velocity."""
@@ -245,12 +267,11 @@ class HandSim:
 
     def _object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Other geoms touching the object, and the signed distances of those contacts."""
-        memo = self._memo
-        if memo is not None:
-            found = memo.get("contacts")
+        if self._reading:
+            found = self._contacts
             if found is None:
-                found = memo["contacts"] = self._read_object_contacts()
-            return found  # type: ignore[return-value]
+                found = self._contacts = self._read_object_contacts()
+            return found
         return self._read_object_contacts()
 
     def _read_object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
@@ -267,20 +288,17 @@ class HandSim:
         Held: some hand contact lies more than :data:`PALM_SURFACE_TOLERANCE` above the palm
         plane (hand y), i.e. a finger or the thumb touches it from the side or from above.
         """
-        memo = self._memo
-        if memo is not None:
-            found = memo.get("summary")
-            if found is not None:
-                return found  # type: ignore[return-value]
+        found = self._summary
+        if found is not None:
+            return found
         hand: list[int] = []
         table = floor = False
-        data = self.data
-        n = data.ncon
-        contact = data.contact
-        if n:
+        contact = None
+        if self.data.ncon:
+            contact = self.data.contact
             mine = self._object_geom_set
             hand_geoms, table_geoms = self._hand_geom_set, self._table_geom_set
-            for i, (g1, g2) in enumerate(contact.geom[:n].tolist()):
+            for i, (g1, g2) in enumerate(contact.geom.tolist()):
                 if g1 in mine:
                     if g2 in mine:
                         continue
@@ -296,12 +314,19 @@ class HandSim:
                 elif other in self._floor_geom_set:
                     floor = True
         held = False
-        if hand:
-            heights = (contact.pos[hand] - self._palm_pos) @ self._palm_normal
-            held = bool(heights.max() > PALM_SURFACE_TOLERANCE)
+        if hand and contact is not None:
+            # Height of each hand contact above the palm plane: (p - palm) . n_palm.
+            x, y, z = self._palm_pos.tolist()
+            n0, n1, n2 = self._palm_normal.tolist()
+            points = contact.pos.tolist()
+            for i in hand:
+                p0, p1, p2 = points[i]
+                if (p0 - x) * n0 + (p1 - y) * n1 + (p2 - z) * n2 > PALM_SURFACE_TOLERANCE:
+                    held = True
+                    break
         summary = (len(hand), table, floor, held)
-        if memo is not None:
-            memo["summary"] = summary
+        if self._reading:
+            self._summary = summary
         return summary
 
     def hand_contact_count(self) -> int:
