@@ -14,11 +14,13 @@ and follows the contact cycles:
 
 It never reads the simulator; it sees the observation vector and the prior.
 
-It runs once per control step, so its arithmetic is kept cheap without changing a bit of it:
-the rigid fit is :class:`palm_roll_env.vision.PoseEstimator` (what ``estimate_pose`` computes,
-with the model points centred once), and the rotation vector of the change of orientation is
-SciPy's ``Rotation.from_matrix(...).as_rotvec()`` written out operation for operation (SciPy
-itself takes over for a matrix that is not clearly a rotation).
+It runs once per control step, so its arithmetic is kept cheap: the rigid fit is
+:class:`palm_roll_env.vision.PoseEstimator` (what ``estimate_pose`` computes, prepared once,
+given as Python floats), and the rest -- the centre of mass, the finite differences, the
+rotation vector of the change of orientation (SciPy's ``Rotation.from_matrix(...).as_rotvec()``
+written out; SciPy itself takes over for a matrix that is not clearly a rotation), eq. 5, the
+resting face and the apex test -- is float arithmetic on a handful of 3-vectors and 3x3
+matrices, which agrees with the matrix formulas to rounding.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,8 +48,15 @@ def rotation_vector(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
     Matrices that are not clearly proper and orthogonal (where SciPy re-orthogonalises or
     raises) go to SciPy.
     """
-    m = matrix.tolist()
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    found = _rotation_vector_floats(tuple(matrix.ravel().tolist()))
+    if found is None:
+        return Rotation.from_matrix(matrix).as_rotvec()  # type: ignore[no-any-return]
+    return np.array(found)
+
+
+def _rotation_vector_floats(m: tuple[float, ...]) -> tuple[float, float, float] | None:
+    """:func:`rotation_vector` of the 9 entries ``m`` (row by row); None: ask SciPy."""
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m
     det = m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
     det += m02 * (m10 * m21 - m11 * m20)
     # SciPy keeps a matrix whose Gram matrix is the identity within 1e-12 (else it takes the
@@ -62,8 +72,8 @@ def rotation_vector(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
         abs(m20 * m20 + m21 * m21 + m22 * m22 - 1.0),
     )
     if not (det > 0.5 and off <= 1e-13 and diag <= 1e-6):
-        return Rotation.from_matrix(matrix).as_rotvec()  # type: ignore[no-any-return]
-    x, y, z, w = matrix_to_quat(m)
+        return None
+    x, y, z, w = matrix_to_quat([[m00, m01, m02], [m10, m11, m12], [m20, m21, m22]])
     if w < 0 or (w == 0 and (x < 0 or (x == 0 and (y < 0 or (y == 0 and z < 0))))):
         x, y, z, w = -x, -y, -z, -w
     angle = 2 * math.atan2(math.sqrt(x * x + y * y + z * z), w)
@@ -72,7 +82,7 @@ def rotation_vector(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
         scale = 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880
     else:
         scale = angle / math.sin(angle / 2)
-    return np.array([scale * x, scale * y, scale * z])
+    return scale * x, scale * y, scale * z
 
 
 _new_object = object.__new__
@@ -145,6 +155,12 @@ class CycleTracker:
         self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in prism.faces])
         self._pivots = np.array([[0.0, f.r1[0], f.r1[1]] for f in prism.faces])
         self._com = prism.com
+        self._com_floats = tuple(prism.com.tolist())
+        self._normal_rows = [(float(f.normal[0]), float(f.normal[1])) for f in prism.faces]
+        self._pivot_rows = self._pivots.tolist()
+        self._corners = prior.tracked_corners.tolist()
+        #: The last estimate in floats: origin, com, rotation (9, row by row), palm rows.
+        self._floats: tuple[Any, ...] | None = None
         self._pose = PoseEstimator(prior.tracked_corners)
         self._vision = self.layout.blocks["vision"]
         self._vision_shape = (len(prior.tracked_corners), 3)
@@ -194,50 +210,89 @@ class CycleTracker:
         return CycleEvent(landing_face=self.base_face, first=True, energy=self.state.kinetic_energy)
 
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
+        # In Python floats throughout (a handful of 3-vectors and 3x3 matrices: cheaper than
+        # NumPy calls on them); the state's arrays are made at the end.
         observed = observation[self._vision].reshape(self._vision_shape)
-        origin, rot = self._pose.pose(observed)
+        origin, rot = self._pose.pose_floats(observed)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        o0, o1, o2 = origin
         # How far the corners sit from the fitted rigid pose, averaged over the episode's first
         # NOISE_SAMPLES observations: the vision noise, which decides how many poses the
         # velocities are differenced over (the noise of an episode does not change).
         if self._noise_samples < NOISE_SAMPLES:
-            residual = observed - (self.prior.tracked_corners @ rot.T + origin)
+            total = 0.0
+            for (qx, qy, qz), (px, py, pz) in zip(observed.tolist(), self._corners, strict=True):
+                ex = qx - (r00 * px + r01 * py + r02 * pz + o0)
+                ey = qy - (r10 * px + r11 * py + r12 * pz + o1)
+                ez = qz - (r20 * px + r21 * py + r22 * pz + o2)
+                total += ex * ex + ey * ey + ez * ez
             self._noise_samples += 1
-            mean_sq = float(np.mean(residual * residual))
+            mean_sq = total / (3 * len(self._corners))
             self._noise_sq += (mean_sq - self._noise_sq) / self._noise_samples
         rows = self.layout.palm_rotation_rows(observation)
-        palm_rot = np.array(rows)
-        com = origin + rot @ self._com
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = rows
+        c0, c1, c2 = self._com_floats
+        com = (
+            o0 + (r00 * c0 + r01 * c1 + r02 * c2),
+            o1 + (r10 * c0 + r11 * c1 + r12 * c2),
+            o2 + (r20 * c0 + r21 * c1 + r22 * c2),
+        )
         poses = self._poses
         poses.append((com, rot))
         noisy = self._noise_sq > NOISE_FREE_RMS * NOISE_FREE_RMS
         first = 0 if noisy else max(len(poses) - 2, 0)
-        first_com, first_rot = poses[first]
+        (f0, f1, f2), f = poses[first]
         span = (len(poses) - 1 - first) * self.dt
         if span > 0:
-            velocity = (com - first_com) / span
-            omega = rotation_vector(rot @ first_rot.T) / span
+            velocity = ((com[0] - f0) / span, (com[1] - f1) / span, (com[2] - f2) / span)
+            # The change of orientation rot @ first_rot.T and its rotation vector.
+            a00, a01, a02, a10, a11, a12, a20, a21, a22 = f
+            change = (
+                r00 * a00 + r01 * a01 + r02 * a02,
+                r00 * a10 + r01 * a11 + r02 * a12,
+                r00 * a20 + r01 * a21 + r02 * a22,
+                r10 * a00 + r11 * a01 + r12 * a02,
+                r10 * a10 + r11 * a11 + r12 * a12,
+                r10 * a20 + r11 * a21 + r12 * a22,
+                r20 * a00 + r21 * a01 + r22 * a02,
+                r20 * a10 + r21 * a11 + r22 * a12,
+                r20 * a20 + r21 * a21 + r22 * a22,
+            )
+            turn = _rotation_vector_floats(change)
+            if turn is None:
+                turn = tuple(rotation_vector(np.array(change).reshape(3, 3)).tolist())
+            omega = (turn[0] / span, turn[1] / span, turn[2] / span)
         else:
-            velocity, omega = np.zeros(3), np.zeros(3)
+            velocity, omega = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         # Eq. 5 for the planar roll: the spin about the hand x-axis, the moment about it.
-        spin = float(omega @ palm_rot[:, 0])
-        speed_sq = float(velocity.dot(velocity))  # = kinetic_energy's np.dot
+        spin = omega[0] * p00 + omega[1] * p10 + omega[2] * p20
+        v0, v1, v2 = velocity
+        speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         if self._inline_energy and math.isfinite(speed_sq) and math.isfinite(spin):
             energy = 0.5 * (self._mass * speed_sq + self._inertia_x * spin * spin)
         else:
-            energy = kinetic_energy(self._mass, self._inertia_x, velocity, spin)
-        down = (self._normals @ (palm_rot.T @ rot).T)[:, 1]
-        tilt = math.atan2(-rows[2][2], math.hypot(rows[0][2], rows[1][2]))  # hand +z
+            energy = kinetic_energy(self._mass, self._inertia_x, np.array(velocity), spin)
+        # The resting face: face normals (0, ny, nz) against u = rot^T (hand y); the least wins.
+        u1 = r01 * p01 + r11 * p11 + r21 * p21
+        u2 = r02 * p01 + r12 * p11 + r22 * p21
+        face, lowest = 0, math.inf
+        for index, (ny, nz) in enumerate(self._normal_rows):
+            down = ny * u1 + nz * u2
+            if down < lowest:
+                face, lowest = index, down
+        tilt = math.atan2(-p22, math.hypot(p02, p12))  # hand +z
+        self._floats = (origin, com, rot, rows)
         # ObjectState(...) without the frozen dataclass's per-field object.__setattr__.
         state = _new_object(ObjectState)
         state.__dict__.update(
-            origin=origin,
-            com=com,
-            rot=rot,
-            palm_rot=palm_rot,
-            velocity=velocity,
-            angular_velocity=omega,
+            origin=np.array(origin),
+            com=np.array(com),
+            rot=np.array(rot).reshape(3, 3),
+            palm_rot=np.array(rows),
+            velocity=np.array(velocity),
+            angular_velocity=np.array(omega),
             kinetic_energy=float(energy),
-            resting_face=int(down.argmin()),
+            resting_face=face,
             palm_tilt=tilt,
         )
         return state
@@ -248,10 +303,18 @@ class CycleTracker:
         Past means further along the rolling direction (hand +z, projected on the horizontal)
         than the pivot, by :data:`APEX_MARGIN`.
         """
-        pivot = state.origin + state.rot @ self._pivots[face]
-        z0, z1, _ = state.palm_rot[:, 2].tolist()
-        downhill = np.array([z0, z1, 0.0])
-        norm = math.sqrt(downhill.dot(downhill))  # np.linalg.norm, bit for bit
+        if state is self.state and self._floats is not None:
+            origin, com, rot, rows = self._floats
+        else:
+            origin, com = state.origin.tolist(), state.com.tolist()
+            rot, rows = tuple(state.rot.ravel().tolist()), state.palm_rot.tolist()
+        _, r01, r02, _, r11, r12, _, _, _ = rot
+        _, y, z = self._pivot_rows[face]
+        # The pivot's world position, origin + rot @ (0, y, z), and hand +z on the horizontal.
+        d0 = com[0] - (origin[0] + (r01 * y + r02 * z))
+        d1 = com[1] - (origin[1] + (r11 * y + r12 * z))
+        z0, z1 = rows[0][2], rows[1][2]
+        norm = math.sqrt(z0 * z0 + z1 * z1)
         if norm < 1e-9:
             return False
-        return float((state.com - pivot) @ downhill) / norm > APEX_MARGIN
+        return (d0 * z0 + d1 * z1) / norm > APEX_MARGIN

@@ -536,7 +536,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         palm_quat = np.empty(4)
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         # roll_angle(palm_rot.T @ est_rot) from the estimate's y column and the palm's y, z.
-        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation(vertices).ravel().tolist()
+        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation_floats(vertices)
         _, p01, p02, _, p11, p12, _, p21, p22 = self._palm_xmat.tolist()
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views

@@ -150,11 +150,12 @@ def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
     return x / norm, y / norm, z / norm, w / norm
 
 
-#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation), as bytes
-#: and a private copy. The environment fits the vision block of every observation and a
-#: controller fed that observation fits the same block again; this one-entry memo of a pure
-#: function gives the second caller a copy of the first's rotation instead of a second fit.
-_last_fit: tuple[bytes, bytes, NDArray[np.float64]] | None = None
+#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation): two byte
+#: strings and the rotation's 9 entries (an immutable tuple; callers get arrays made from it).
+#: The environment fits the vision block of every observation and a controller fed that
+#: observation fits the same block again; this one-entry memo of a pure function gives the
+#: second caller the first's rotation instead of a second fit.
+_last_fit: tuple[bytes, bytes, tuple[float, ...]] | None = None
 #: The estimator :func:`estimate_pose` made last (it is called with the same model points).
 _last_estimator: PoseEstimator | None = None
 #: Centred model points whose smallest singular value is below this share of the largest are
@@ -170,7 +171,9 @@ class PoseEstimator:
 
     ``rotation(observed)`` and ``pose(observed)`` give what ``estimate_pose(model_points,
     observed)`` gives, without re-checking the shapes (the caller guarantees a (k, 3) float
-    array); non-finite points still raise its ValueError. Coplanar model points (the plane's
+    array); non-finite points still raise its ValueError. ``rotation_floats`` and
+    ``pose_floats`` give the same numbers as Python floats, for callers that go on in float
+    arithmetic. Coplanar model points (the plane's
     basis found once) take the closed-form fit of the module docstring, others the SVD. The
     last rotation fitted (by any estimator of the same model points) is remembered, so fitting
     the same points twice in a row costs one fit.
@@ -184,6 +187,7 @@ class PoseEstimator:
             )
         self.model_points = p
         self._p_mean = p.mean(axis=0)
+        self._p_mean_floats = tuple(self._p_mean.tolist())
         self._p_centred = p - self._p_mean
         self._p_rows = self._p_centred.tolist()
         self._key = p.tobytes()
@@ -198,43 +202,75 @@ class PoseEstimator:
             self._plane = (coords.tolist(), e1.tolist(), e2.tolist(), normal.tolist())
 
     def _fit(
-        self, observed: NDArray[np.float64], q_mean: NDArray[np.float64] | None
-    ) -> NDArray[np.float64] | None:
-        """The rotation, from the memo when these points were the last ones fitted."""
+        self, observed: NDArray[np.float64], mean: tuple[float, float, float] | None
+    ) -> tuple[float, ...] | None:
+        """The rotation's 9 entries row by row, from the memo when these points were the last
+        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known."""
         global _last_fit
         key = observed.tobytes() if observed.shape == self._shape else None
         last = _last_fit
         if key is not None and last is not None and last[1] == key and last[0] == self._key:
-            return last[2].copy()
-        rot = None
+            return last[2]
+        rot: tuple[float, ...] | None = None
         if self._plane is not None and key is not None:
-            rot = self._planar_rotation(observed, q_mean)
+            rot = self._planar_rotation(observed, mean)
         if rot is None:
-            rot = self._rotation(self._p_rows, observed, q_mean)
+            q_mean = None if mean is None else np.array(mean)
+            matrix = self._rotation(self._p_rows, observed, q_mean)
+            rot = None if matrix is None else tuple(matrix.ravel().tolist())
         if rot is not None and key is not None and observed.dtype == np.float64:
-            _last_fit = (self._key, key, rot.copy())
+            _last_fit = (self._key, key, rot)
         return rot
+
+    def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
+        """The fitted rotation's 9 entries, row by row, as floats (what :meth:`rotation` holds)."""
+        rot = self._fit(observed, None)
+        if rot is None:
+            return tuple(_scipy_fit(self.model_points, observed)[1].ravel().tolist())
+        return rot
+
+    def pose_floats(
+        self, observed: NDArray[np.float64]
+    ) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+        """The fitted position (x, y, z) and rotation (9 entries, row by row) as floats.
+
+        The position is ``mean(q) - R mean(p)``; :meth:`pose` gives the same numbers as arrays.
+        """
+        rows = observed.tolist()
+        x = y = z = 0.0
+        for qx, qy, qz in rows:
+            x += qx
+            y += qy
+            z += qz
+        k = len(rows)
+        mx, my, mz = x / k, y / k, z / k
+        rot = self._fit(observed, (mx, my, mz))
+        if rot is None:
+            origin, matrix = _scipy_fit(self.model_points, observed)
+            return (*origin.tolist(),), tuple(matrix.ravel().tolist())  # type: ignore[return-value]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        p0, p1, p2 = self._p_mean_floats
+        origin = (
+            mx - (r00 * p0 + r01 * p1 + r02 * p2),
+            my - (r10 * p0 + r11 * p1 + r12 * p2),
+            mz - (r20 * p0 + r21 * p1 + r22 * p2),
+        )
+        return origin, rot
 
     def rotation(self, observed: NDArray[np.float64]) -> NDArray[np.float64]:
         """The fitted 3x3 rotation."""
-        rot = self._fit(observed, None)
-        if rot is None:
-            return _scipy_fit(self.model_points, observed)[1]
-        return rot
+        return np.array(self.rotation_floats(observed)).reshape(3, 3)
 
     def pose(
         self, observed: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The fitted position and 3x3 rotation."""
-        q_mean = np.add.reduce(observed, 0) / len(observed)
-        rot = self._fit(observed, q_mean)
-        if rot is None:
-            return _scipy_fit(self.model_points, observed)
-        return q_mean - rot @ self._p_mean, rot
+        origin, rot = self.pose_floats(observed)
+        return np.array(origin), np.array(rot).reshape(3, 3)
 
     def _planar_rotation(
-        self, q: NDArray[np.float64], q_mean: NDArray[np.float64] | None
-    ) -> NDArray[np.float64] | None:
+        self, q: NDArray[np.float64], mean: tuple[float, float, float] | None
+    ) -> tuple[float, ...] | None:
         """The closed-form fit for coplanar model points (module docstring); None: use the SVD.
 
         None when the points are not finite or the observed ones are close to collinear.
@@ -243,7 +279,7 @@ class PoseEstimator:
         assert plane is not None
         coords, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
         rows = q.tolist()
-        if q_mean is None:
+        if mean is None:
             x = y = z = 0.0
             for qx, qy, qz in rows:
                 x += qx
@@ -252,7 +288,7 @@ class PoseEstimator:
             k = len(rows)
             mx, my, mz = x / k, y / k, z / k
         else:
-            mx, my, mz = q_mean.tolist()
+            mx, my, mz = mean
         # C = sum_i (q_i - mean q) a_i^T, by its two columns c and d.
         c0 = c1 = c2 = d0 = d1 = d2 = 0.0
         for (qx, qy, qz), (a1, a2) in zip(rows, coords, strict=True):
@@ -282,19 +318,17 @@ class PoseEstimator:
         u0, u1, u2 = c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd
         v0, v1, v2 = d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd
         w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
-        return np.array(
-            [
-                u0 * e10 + v0 * e20 + w0 * n0,
-                u0 * e11 + v0 * e21 + w0 * n1,
-                u0 * e12 + v0 * e22 + w0 * n2,
-                u1 * e10 + v1 * e20 + w1 * n0,
-                u1 * e11 + v1 * e21 + w1 * n1,
-                u1 * e12 + v1 * e22 + w1 * n2,
-                u2 * e10 + v2 * e20 + w2 * n0,
-                u2 * e11 + v2 * e21 + w2 * n1,
-                u2 * e12 + v2 * e22 + w2 * n2,
-            ]
-        ).reshape(3, 3)
+        return (
+            u0 * e10 + v0 * e20 + w0 * n0,
+            u0 * e11 + v0 * e21 + w0 * n1,
+            u0 * e12 + v0 * e22 + w0 * n2,
+            u1 * e10 + v1 * e20 + w1 * n0,
+            u1 * e11 + v1 * e21 + w1 * n1,
+            u1 * e12 + v1 * e22 + w1 * n2,
+            u2 * e10 + v2 * e20 + w2 * n0,
+            u2 * e11 + v2 * e21 + w2 * n1,
+            u2 * e12 + v2 * e22 + w2 * n2,
+        )
 
     @staticmethod
     def _rotation(
