@@ -145,8 +145,8 @@ class TiltPolicy:
         # that stopped short elsewhere (the tracker ran ahead of it) is tipped again.
         done = tracker.base_face == target and state.resting_face == target
         if event is None and not done:
-            velocity = state.velocity
-            speed = math.sqrt(velocity.dot(velocity))  # np.linalg.norm, bit for bit
+            v0, v1, v2 = state.velocity.tolist()
+            speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
             memory["stalled"] = memory["stalled"] + self.dt if speed < STALL_SPEED else 0.0
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0

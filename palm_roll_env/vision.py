@@ -439,7 +439,19 @@ class VisionSensor:
         self, pos: NDArray[np.float64], rot: NDArray[np.float64], rng: np.random.Generator
     ) -> NDArray[np.float64]:
         """World positions (count, 3) of the tracked corners of an object at pose (pos, rot)."""
-        exact = self.model_points @ rot.T + pos
+        # model_points @ rot.T + pos, in floats (a few dozen products: no BLAS call).
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot.ravel().tolist()
+        x, y, z = pos.tolist()
+        exact = np.array(
+            [
+                [
+                    r00 * px + r01 * py + r02 * pz + x,
+                    r10 * px + r11 * py + r12 * pz + y,
+                    r20 * px + r21 * py + r22 * pz + z,
+                ]
+                for px, py, pz in self.model_points.tolist()
+            ]
+        )
         if self._noise_std == 0.0:
             return exact
         return exact + rng.normal(0.0, self._noise_std, size=exact.shape)

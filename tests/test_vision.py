@@ -161,7 +161,8 @@ def test_measurements_are_exact_without_noise_and_reproducible_with_it() -> None
     quiet = VisionSensor(CUBE_CORNERS, 4, 0.0)
     rng = np.random.default_rng(5)
     state = rng.bit_generator.state
-    np.testing.assert_array_equal(quiet.measure(pos, rot, rng), quiet.model_points @ rot.T + pos)
+    expected = quiet.model_points @ rot.T + pos
+    np.testing.assert_allclose(quiet.measure(pos, rot, rng), expected, rtol=0, atol=1e-12)
     assert rng.bit_generator.state == state, "no noise, no draws"
     noisy = VisionSensor(CUBE_CORNERS, 4, 0.002)
     first = noisy.measure(pos, rot, np.random.default_rng(9))
