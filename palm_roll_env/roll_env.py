@@ -92,11 +92,6 @@ def _finite(name: str, value: Any, minimum: float = 0.0, strict: bool = False) -
     return number
 
 
-def roll_angle(rot_in_hand: NDArray[np.float64]) -> float:
-    """The object's rotation (rad) about the hand x-axis, read off its orientation in the hand."""
-    return math.atan2(rot_in_hand[2, 1], rot_in_hand[1, 1])
-
-
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
     """Base of the rolling environments; see :class:`~palm_roll_env.palm_roll.PalmRollEnv`."""
 
@@ -273,8 +268,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     def _prepare_step_path(self) -> None:
         """Everything the step path reads, looked up once: views, indices, buffers, constants.
 
-        The step does no name lookups and builds the observation from these views with a few
-        vectorised NumPy calls; what it computes is exactly what the plain formulas give.
+        The step does no name lookups; it builds the observation from these views with a few
+        NumPy calls and works the small readings (roll angle, resting face, energy, tilt) out
+        in Python floats, which agree with the matrix formulas to rounding.
         """
         sim = self.sim
         data = sim.data
@@ -535,7 +531,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         vertices = self.sensor.measure(sim._object_pos, sim._object_rot, self.np_random)
         palm_quat = np.empty(4)
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
-        # roll_angle(palm_rot.T @ est_rot) from the estimate's y column and the palm's y, z.
+        # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
+        # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation_floats(vertices)
         _, p01, p02, _, p11, p12, _, p21, p22 = self._palm_xmat.tolist()
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
