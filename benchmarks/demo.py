@@ -4,10 +4,13 @@
 
     palm-roll-bench demo                                   # palm expert, PalmRoll-v0, cube 0 -> 2
     palm-roll-bench demo --controller ppo --out ppo.gif --seed 3
-    palm-roll-bench demo --env-id GraspRoll-v0 --controller <a GraspRoll controller>
+    palm-roll-bench demo --env-id GraspRoll-v0 --controller expert-grasp \
+        --env-kwargs '{"prism": "cube", "mass": 1.0}' --out docs/grasp_roll_episode.gif
 
-The default is the palm expert on PalmRoll-v0 (GraspRoll-v0 has no expert controller yet;
-``--env-id`` and ``--controller`` choose another pair). The video is a GIF (pillow) or, with
+The default is the palm expert on PalmRoll-v0; ``--env-id`` and ``--controller`` choose
+another pair (``expert-grasp`` is the full expert of GraspRoll-v0). The camera is the scene's
+``side`` camera on PalmRoll-v0 and ``overview`` on GraspRoll-v0 (the side camera, at palm-up
+height, does not see the table); ``--camera`` picks another. The video is a GIF (pillow) or, with
 ``imageio-ffmpeg`` installed, an MP4 -- chosen by the file suffix; one frame every
 ``--frame-every`` env steps (10 ms each), played in real time. The plot shows the palm tilt and
 the resting face over time. The summary gives faces rolled, success, end reason and time, as
@@ -31,6 +34,8 @@ from benchmarks.arguments import json_object
 __all__ = ["DemoResult", "add_parser", "plot_tilt", "run", "run_demo", "write_video"]
 
 DEFAULT_KWARGS: dict[str, Any] = {"prism": "cube", "initial_face": 0, "target_face": 2}
+#: The camera of each environment's video when none is given (others: ``side``).
+DEFAULT_CAMERA: dict[str, str] = {"GraspRoll-v0": "overview"}
 
 
 @dataclass
@@ -144,6 +149,7 @@ def run_demo(
     height: int = 240,
     frame_every: int = 4,
     max_episode_steps: int | None = None,
+    camera: str | None = None,
 ) -> DemoResult:
     """Play one episode of ``controller`` and write its video and tilt plot.
 
@@ -157,6 +163,7 @@ def run_demo(
         width, height: Frame size (px).
         frame_every: Keep one frame every this many env steps.
         max_episode_steps: Override of the registered time limit.
+        camera: Scene camera of the video; None takes :data:`DEFAULT_CAMERA`'s (or ``side``).
     """
     os.environ.setdefault("MUJOCO_GL", "egl" if not os.environ.get("DISPLAY") else "glfw")
     import gymnasium as gym
@@ -171,7 +178,8 @@ def run_demo(
     kwargs = dict(DEFAULT_KWARGS if env_kwargs is None else env_kwargs)
     cell = Cell.make(controller, env_id, max_episode_steps=max_episode_steps, **kwargs)
     render = {} if video is None else {"render_mode": "rgb_array", "width": width, "height": height}
-    make_kwargs = {"camera": "side", **cell.kwargs, **render}
+    view = DEFAULT_CAMERA.get(env_id, "side") if camera is None else camera
+    make_kwargs = {"camera": view, **cell.kwargs, **render}
     env = gym.make(env_id, max_episode_steps=max_episode_steps, **make_kwargs)
     result = DemoResult(row={})
     frames: list[np.ndarray] = []
@@ -221,6 +229,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--width", type=int, default=320)
     parser.add_argument("--height", type=int, default=240)
     parser.add_argument("--frame-every", type=int, default=4, help="env steps per video frame")
+    parser.add_argument(
+        "--camera", default=None, help="scene camera (default: side; overview on GraspRoll-v0)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -239,6 +250,7 @@ def run(args: argparse.Namespace) -> int:
             width=args.width,
             height=args.height,
             frame_every=args.frame_every,
+            camera=args.camera,
         )
     except (ValueError, gym.error.Error) as exc:
         print(f"palm-roll-bench demo: {exc}", file=sys.stderr)
