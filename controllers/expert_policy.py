@@ -5,10 +5,24 @@
 ``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
 ``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
 ``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (hold the object
-with the contact forces of eqs. 9-12), ``lower`` (finger inverse kinematics carries the held
-object down along the palm normal to LOWER_GAP above the palm), ``release`` (open the fingers
-slowly), ``settle`` and ``roll`` (the palm expert's tilt each contact cycle, with the
-finger corrections). On PalmRoll-v0 it starts at ``roll``.
+with the contact forces of eqs. 9-12), ``release`` (straighten the four fingers at once; the
+thumb and the fingers' side joints J4 stay where they are), ``settle`` and ``roll`` (the palm
+expert's tilt each contact cycle, with the finger corrections). On PalmRoll-v0 it starts at
+``roll``.
+
+What the release learned from rendered episodes (cube, 0.1 and 1 kg):
+
+* Opening every joint slowly swept the thumb across the palm and pushed a light object off
+  the hand; the thumb therefore stays put.
+* Opening the side joints J4 of the splayed middle and ring fingers swept them under the
+  object and tipped it over sideways; they stay put too.
+* Lowering the held object toward the palm by finger inverse kinematics lost the ring finger's
+  contact and tilted the object; a quick release from the transport height (about 4 cm) lets
+  the fingers straighten before the object lands, so it lands flat on the palm and the
+  straight fingers.
+* A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
+  and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
+  GRASP_DEPTH deeper.
 
 It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
 only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
@@ -31,9 +45,9 @@ from controllers.finger_corrections import (
     overshoot_bend,
 )
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
-from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
+from controllers.hand_kinematics import HandKinematics
 from controllers.palm_policies import PalmExpert
-from palm_roll_env.constants import ARM_JOINTS, COUPLED_JOINTS, HAND_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
 
@@ -51,18 +65,15 @@ PHASE_TIME = {
     "lift": 0.8,
     "turn": 1.6,
     "transport": 0.4,
-    "lower": 1.0,
-    "release": 0.8,
+    "release": 0.1,
 }
+#: How far (m) below the faces' middles (palm-down) the contact points are aimed.
+GRASP_DEPTH = 0.012
 #: Height (m) of the pre-grasp above the grasp pose, and of the lift.
 APPROACH_HEIGHT = 0.04
 LIFT_HEIGHT = 0.10
 #: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
 SETTLE_SPEED = 0.01
-#: Gap (m) left between the object's lowest point and the palm before the fingers open.
-LOWER_GAP = 0.02
-#: Pause (s) after lowering, before opening.
-LOWER_WAIT = 0.2
 SETTLE_TIME = 0.3
 
 
@@ -179,7 +190,7 @@ class ExpertPolicy:
             if t >= PHASE_TIME["yaw"]:
                 pos, rot = self._object_pose(obs)
                 arm = np.array([target[j] for j in ARM_JOINTS])
-                plan = plan_grasp(self.kin, self.prism, pos, rot, arm)
+                plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=GRASP_DEPTH)
                 memory["plan"] = plan
                 self._next(memory, "approach", target)
         elif phase in ("approach", "descend", "close"):
@@ -206,18 +217,11 @@ class ExpertPolicy:
                 self._next(memory, "transport", target)
         elif phase == "transport":
             if t >= PHASE_TIME["transport"]:
-                memory["lowered"] = self._lowered_grasp(obs, target)
-                self._next(memory, "lower", target)
-        elif phase == "lower":
-            goal = {**start, **memory["lowered"]}
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["lower"]))
-            if t >= PHASE_TIME["lower"] + LOWER_WAIT:
                 self._next(memory, "release", target)
         elif phase == "release":
-            # Open the fingers slowly (the object is a LOWER_GAP above the palm by now).
             goal = dict(start)
             for j in HAND_JOINTS:
-                if j not in ("WRJ1", "WRJ2"):
+                if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
                     goal[j] = 0.0
             target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
             if t >= PHASE_TIME["release"]:
@@ -231,38 +235,13 @@ class ExpertPolicy:
             if memory["rest"] >= SETTLE_TIME or t > 3.0:
                 memory["palm"] = self.palm.new_episode(memory["goal"])
                 self._next(memory, "roll", target)
-        if phase in ("close", "lift", "turn", "transport", "lower"):
+        if phase in ("close", "lift", "turn", "transport"):
             scale = _smooth(t / PHASE_TIME["close"]) if phase == "close" else 1.0
             target = self._grip(memory, obs, target, scale)
         if phase == "roll":
             target = self._roll(memory, obs, start)
         memory["hold"] = target
         return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(target))
-
-    def _lowered_grasp(self, obs: FloatArray, joints: dict[str, float]) -> dict[str, float]:
-        """Finger joints that carry the held object straight down to just above the palm.
-
-        The fingertips' present positions (observed joints) are moved along the palm normal by
-        the height of the object's lowest point above the palm (from vision) less LOWER_GAP,
-        and the finger joints solved for by inverse kinematics (the arm stays).
-        """
-        blocks = self.layout.blocks
-        self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
-        pos, rot = self._object_pose(obs)
-        palm_pos, palm_rot = self.layout.palm_pose(obs)
-        lowest = float(np.min((self.prism.vertices3d() @ rot.T + pos - palm_pos) @ palm_rot[:, 1]))
-        drop = max(lowest - LOWER_GAP, 0.0)
-        fingers = ("MF", "RF", "TH")
-        names = [j for f in fingers for j in FINGER_JOINTS[f]]
-        start = {j: float(joints.get(j, 0.0)) for j in names}
-        self.kin.set_named(start)  # the commanded (squeezing) tips
-        targets = {f: self.kin.tip(f) - drop * palm_rot[:, 1] for f in fingers}
-        solved, _ = self.kin.solve_ik(targets, names, start, iterations=300)
-        out = dict(solved)
-        for follow, lead in COUPLED_JOINTS:
-            if lead in out:
-                out[follow] = out[lead]
-        return out
 
     def _grip(
         self, memory: dict[str, Any], obs: FloatArray, target: dict[str, float], scale: float

@@ -112,6 +112,7 @@ def plan_grasp(
     squeeze: float = 0.004,
     opening: float = 0.02,
     posture: dict[str, float] | None = None,
+    depth: float = 0.0,
 ) -> GraspPlan:
     """Contact points on two opposing non-base faces and the hand pose reaching them.
 
@@ -122,6 +123,9 @@ def plan_grasp(
         arm: Present arm-mount joints (the yaw and roll are kept; the slides are solved for).
         squeeze: How far (m) inside the faces the fingertips are aimed (grip by servo stiffness).
         opening: How far (m) outside the faces the fingertips are for the open pre-grasp.
+        posture: Starting posture of the IK (default FAR_POSTURE).
+        depth: How far (m) beyond the faces' middles, away from the palm along its normal,
+            the contact points are aimed.
     """
     posture = dict(FAR_POSTURE if posture is None else posture)
     kin.set_joints(np.zeros(24), arm)
@@ -140,7 +144,9 @@ def plan_grasp(
         f = prism.faces[face]
         outward = rot @ np.array([0.0, f.normal[0], f.normal[1]])
         side = float(np.sign(edge @ palm_rot[:, 0])) or 1.0
-        points[finger] = _face_point(prism, face, pos, rot) + side * shift * edge
+        points[finger] = (
+            _face_point(prism, face, pos, rot) + side * shift * edge + depth * palm_rot[:, 1]
+        )
         normals[finger] = -outward
 
     def targets(offset: float) -> dict[str, FloatArray]:

@@ -73,8 +73,8 @@ def test_corrections_switch_changes_behaviour() -> None:
 
 @pytest.mark.slow
 def test_the_expert_picks_the_cube_off_the_table_and_rolls_it_to_the_target_face() -> None:
-    # The full task on a seed that works: grasp, lift, turn palm-up, lower, release, settle on
-    # the palm on the target face (the 1 kg cube; the 0.1 kg cube is not reliable yet).
+    # The full task on a seed that works: grasp, lift, turn palm-up, release, settle on
+    # the palm on the target face (the 1 kg cube).
     env = _make(mass=1.0)
     policy = ExpertPolicy(_Wrapped(env), epsilon="impact")  # type: ignore[arg-type]
     obs, info = env.reset(seed=0)
@@ -91,7 +91,7 @@ def test_the_expert_picks_the_cube_off_the_table_and_rolls_it_to_the_target_face
             break
     assert info["is_success"] and not info["dropped"], (info, phases)
     assert info["resting_face"] == 2 and info["on_hand"]
-    assert {"lift", "turn", "lower", "release"} <= set(phases)
+    assert {"lift", "turn", "transport", "release"} <= set(phases)
     # Palm up: the hand's y axis (palm normal) points up.
     layout = env.unwrapped.observation_layout
     _, palm_rot = layout.palm_pose(obs["observation"])
