@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from benchmarks import demo, record, soak, train
-from benchmarks.arguments import count, non_negative_int, number
+from benchmarks.arguments import count, json_object, non_negative_int, number
 from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
 from benchmarks.grid import (
@@ -84,6 +84,12 @@ def _build_parser() -> _Parser:
         "--noise", nargs="+", type=number, metavar="M", help="vision noise std in m (0)"
     )
     ev.add_argument("--env-id", default=DEFAULT_ENV_ID, help=f"environment id ({DEFAULT_ENV_ID})")
+    ev.add_argument(
+        "--env-kwargs",
+        type=json_object,
+        metavar="JSON",
+        help="further gymnasium.make keywords for every cell, e.g. '{\"rough_faces\": 0.001}'",
+    )
     ev.add_argument("--seeds", type=count, default=5, metavar="N", help="seeds per cell (5)")
     ev.add_argument(
         "--first-seed", type=non_negative_int, default=0, metavar="S", help="first seed (0)"
@@ -163,6 +169,8 @@ def _grid(args: argparse.Namespace) -> Grid:
         given = [f"--{axis}" for axis in _AXES if getattr(args, axis) is not None]
         if args.env_id != DEFAULT_ENV_ID:
             given.append("--env-id")
+        if args.env_kwargs is not None:
+            given.append("--env-kwargs")
         if given:
             raise UsageError(
                 f"{PROG} evaluate: --preset {args.preset} fixes the grid; drop {', '.join(given)}"
@@ -185,6 +193,7 @@ def _grid(args: argparse.Namespace) -> Grid:
         seeds=seeds,
         env_id=args.env_id,
         max_episode_steps=args.max_steps,
+        env_kwargs=args.env_kwargs,
     )
 
 

@@ -378,6 +378,18 @@ def _positive_or_none(name: str, values: Iterable[float | None]) -> list[float |
     return [None if v is None else float(v) for v in out]
 
 
+#: The ``gymnasium.make`` keywords :func:`product_grid`'s axes set.
+_AXIS_KWARGS = (
+    "prism",
+    "initial_face",
+    "target_face",
+    "vision_noise_std",
+    "mass",
+    "friction",
+    "com_offset",
+)
+
+
 def product_grid(
     controllers: Sequence[str] = ("expert",),
     prisms: Sequence[str] = ("cube",),
@@ -391,8 +403,13 @@ def product_grid(
     env_id: str = DEFAULT_ENV_ID,
     initial_face: int = 0,
     max_episode_steps: int | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> Grid:
     """The cartesian product of the axes, as the command line builds it.
+
+    ``env_kwargs`` are further ``gymnasium.make`` keywords given to every cell (for instance
+    ``{"rough_faces": 0.001, "end_tilt": 0.05}``, the paper's Fig. 8); they may not repeat a
+    keyword an axis sets.
 
     ``faces`` counts the faces to roll: the target face is ``(initial_face + faces) mod n``
     for a prism of n faces, with ``1 <= faces < n``. A None mass, friction or COM offset keeps
@@ -419,6 +436,10 @@ def product_grid(
             raise ValueError(f"com_offset {offset!r} must be 3 numbers (m) or None")
     if isinstance(initial_face, bool) or not isinstance(initial_face, numbers.Integral):
         raise ValueError(f"initial_face={initial_face!r} must be an integer")
+    extra = dict(env_kwargs or {})
+    taken = sorted(set(extra) & set(_AXIS_KWARGS))
+    if taken:
+        raise ValueError(f"env_kwargs {taken} are set by the grid's axes; use the axes instead")
 
     cells = []
     axes = itertools.product(prisms, faces, masses, frictions, noise, offsets, controllers)
@@ -438,6 +459,7 @@ def product_grid(
         }
         optional = {"mass": mass, "friction": friction, "com_offset": offset}
         kwargs.update({k: v for k, v in optional.items() if v is not None})
+        kwargs.update(extra)
         cells.append(Cell.make(controller, env_id, max_episode_steps=max_episode_steps, **kwargs))
     return Grid(tuple(cells), seed_list(seeds))
 

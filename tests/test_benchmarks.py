@@ -227,3 +227,18 @@ def test_fig7_writes_a_png_and_returns_the_traces(tmp_path: Path) -> None:
         ("cube", 0.1),
         ("cube_offset_com", 1.0),
     ]
+
+
+def test_product_grid_gives_every_cell_the_extra_env_keywords() -> None:
+    grid = product_grid(
+        ["expert"], prisms=["cube", "star"], env_kwargs={"rough_faces": 0.001, "end_tilt": 0.05}
+    )
+    assert len(grid.cells) == 2
+    for cell in grid.cells:
+        assert cell.kwargs["rough_faces"] == 0.001 and cell.kwargs["end_tilt"] == 0.05
+    assert {"rough_faces", "end_tilt"} <= set(grid.kwarg_names())
+
+
+def test_product_grid_refuses_extra_env_keywords_its_axes_set() -> None:
+    with pytest.raises(ValueError, match="mass"):
+        product_grid(["expert"], env_kwargs={"mass": 1.0})
