@@ -6,16 +6,22 @@ they never read the simulator's state.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
 from controllers.epsilon import PAPER_EPSILON, EpsilonModel, impact_epsilon
 from controllers.palm_policies import NaiveTilt, PalmExpert, TiltPolicy
 from controllers.palm_tilt import TiltDecision, TiltMargins, tilt_for_next_cycle
+
+if TYPE_CHECKING:
+    from controllers.expert_policy import ExpertPolicy
 
 __all__ = [
     "PAPER_EPSILON",
     "CycleEvent",
     "CycleTracker",
     "EpsilonModel",
+    "ExpertPolicy",
     "NaiveTilt",
     "ObjectState",
     "PalmExpert",
@@ -25,3 +31,12 @@ __all__ = [
     "impact_epsilon",
     "tilt_for_next_cycle",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``ExpertPolicy`` is imported when first asked for (it pulls in qpsolvers and Clarabel)."""
+    if name == "ExpertPolicy":
+        from controllers.expert_policy import ExpertPolicy
+
+        return ExpertPolicy
+    raise AttributeError(f"module 'controllers' has no attribute {name!r}")
