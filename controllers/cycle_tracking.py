@@ -122,11 +122,14 @@ class CycleEvent:
             face the object rests on.
         first: True for the first cycle (both ends of e already on the palm, eq. 8).
         energy: E0, the kinetic energy (J) estimated at the start of the cycle (eq. 5).
+        backward: True for a roll toward the wrist (hand -z), over the resting face's ``r0``
+            onto the face before it (see :meth:`CycleTracker.restart`).
     """
 
     landing_face: int
     first: bool
     energy: float
+    backward: bool = False
 
 
 class CycleTracker:
@@ -158,6 +161,8 @@ class CycleTracker:
         self._com_floats = tuple(prism.com.tolist())
         self._normal_rows = [(float(f.normal[0]), float(f.normal[1])) for f in prism.faces]
         self._pivot_rows = self._pivots.tolist()
+        # Rolling backward the object turns about the resting face's other end, r0.
+        self._back_pivot_rows = [[0.0, float(f.r0[0]), float(f.r0[1])] for f in prism.faces]
         self._corners = prior.tracked_corners.tolist()
         #: The last estimate in floats: origin, com, rotation (9, row by row), palm rows.
         self._floats: tuple[Any, ...] | None = None
@@ -183,6 +188,8 @@ class CycleTracker:
         self.base_face: int | None = None
         self.state: ObjectState | None = None
         self.cycles = 0
+        #: +1 while rolling toward the fingertips (hand +z), -1 toward the wrist.
+        self.direction = 1
         self._noise_sq = 0.0
         self._noise_samples = 0
 
@@ -196,18 +203,34 @@ class CycleTracker:
             return CycleEvent(landing_face=self.base_face, first=True, energy=state.kinetic_energy)
         if self._past_apex(state, self.base_face):
             n = len(self._normals)
-            self.base_face = (self.base_face + 1) % n
+            self.base_face = (self.base_face + self.direction) % n
             self.cycles += 1
-            return CycleEvent(landing_face=self.base_face, first=False, energy=state.kinetic_energy)
+            return CycleEvent(
+                landing_face=self.base_face,
+                first=False,
+                energy=state.kinetic_energy,
+                backward=self.direction < 0,
+            )
         return None
 
-    def restart(self) -> CycleEvent:
-        """A first cycle from the face the object rests on now (after it stopped short)."""
+    def restart(self, backward: bool = False) -> CycleEvent:
+        """A first cycle from the face the object rests on now (after it stopped short).
+
+        With ``backward`` the object is to roll toward the wrist (hand -z): over the resting
+        face's ``r0`` onto the face before it in rolling order, e.g. back from one face too
+        far; the tracker then follows the cycles in that direction.
+        """
         if self.state is None:
             raise RuntimeError("restart() needs an update() first")
         self.base_face = self.state.resting_face
+        self.direction = -1 if backward else 1
         self.cycles += 1
-        return CycleEvent(landing_face=self.base_face, first=True, energy=self.state.kinetic_energy)
+        return CycleEvent(
+            landing_face=self.base_face,
+            first=True,
+            energy=self.state.kinetic_energy,
+            backward=backward,
+        )
 
     def _estimate(self, observation: NDArray[np.float64]) -> ObjectState:
         # In Python floats throughout (a handful of 3-vectors and 3x3 matrices: cheaper than
@@ -298,10 +321,11 @@ class CycleTracker:
         return state
 
     def _past_apex(self, state: ObjectState, face: int) -> bool:
-        """Whether the centre of mass is past the vertical through ``face``'s pivot ``r1``.
+        """Whether the centre of mass is past the vertical through ``face``'s pivot.
 
-        Past means further along the rolling direction (hand +z, projected on the horizontal)
-        than the pivot, by :data:`APEX_MARGIN`.
+        The pivot is ``r1`` rolling toward the fingertips, ``r0`` rolling back toward the
+        wrist; past means further along the rolling direction (hand +z or -z, projected on
+        the horizontal) than the pivot, by :data:`APEX_MARGIN`.
         """
         if state is self.state and self._floats is not None:
             origin, com, rot, rows = self._floats
@@ -309,7 +333,8 @@ class CycleTracker:
             origin, com = state.origin.tolist(), state.com.tolist()
             rot, rows = tuple(state.rot.ravel().tolist()), state.palm_rot.tolist()
         _, r01, r02, _, r11, r12, _, _, _ = rot
-        _, y, z = self._pivot_rows[face]
+        forward = self.direction > 0
+        _, y, z = (self._pivot_rows if forward else self._back_pivot_rows)[face]
         # The pivot's world position, origin + rot @ (0, y, z), and hand +z on the horizontal.
         d0 = com[0] - (origin[0] + (r01 * y + r02 * z))
         d1 = com[1] - (origin[1] + (r11 * y + r12 * z))
@@ -317,4 +342,5 @@ class CycleTracker:
         norm = math.sqrt(z0 * z0 + z1 * z1)
         if norm < 1e-9:
             return False
-        return (d0 * z0 + d1 * z1) / norm > APEX_MARGIN
+        ahead = (d0 * z0 + d1 * z1) / norm
+        return ahead > APEX_MARGIN if forward else ahead < -APEX_MARGIN

@@ -45,7 +45,7 @@ __all__ = [
 ]
 
 #: Changes whenever the procedure changes, so that stale cache entries are not used.
-LOOP_CALIBRATION_VERSION = "closed-loop/8"
+LOOP_CALIBRATION_VERSION = "closed-loop/10"
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,13 @@ from numpy.typing import NDArray
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
-from controllers.palm_tilt import TiltMargins, naive_tilt, tilt_for_next_cycle
+from controllers.palm_tilt import (
+    TiltMargins,
+    allowed_tilt_range,
+    naive_tilt,
+    tilt_for_next_cycle,
+    tip_over_tilt,
+)
 from palm_roll_env.constants import GRAVITY
 
 __all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
@@ -65,6 +71,8 @@ class TiltPolicy:
         self._a0_item = float(self._a0[0]) if self._single_action else 0.0
         self._slope_item = float(self._slope[0]) if self._single_action else 0.0
         self._memory: list[dict[str, Any] | None] = []
+        #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
+        self.roll_back = False
 
     # --- the SB3 contract ------------------------------------------------------------------
     def predict(
@@ -154,16 +162,28 @@ class TiltPolicy:
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
                 memory["restarts"] += 1
-                event = tracker.restart()
+                past = state.resting_face == (target + 1) % self.n_faces
+                event = tracker.restart(backward=self.roll_back and past)
         if event is not None:
             if event.first and event.landing_face == target:
                 memory["theta"] = 0.0  # already resting on the target
+            elif self.roll_back and not event.first and self._stops_here(event, target):
+                memory["theta"] = 0.0
             else:
                 memory["theta"] = self._cycle_tilt(
                     event, target, state.palm_tilt, memory["restarts"]
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
         return memory["theta"]
+
+    def _stops_here(self, event: CycleEvent, target: int) -> bool:
+        """Whether a cycle under way calls for a flat palm (the most braking) at once.
+
+        Rolling on past the target (it lands on the face after it) or rolling back (it lands
+        on the face before): the palm is laid flat to stop the object; once it rests one face
+        past the target it is rolled back (see :attr:`roll_back`).
+        """
+        return event.backward or event.landing_face == (target + 1) % self.n_faces
 
     def _cycle_tilt(
         self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
@@ -196,6 +216,10 @@ class PalmExpert(TiltPolicy):
             one number, or one per landing face.
         margins: Margins of the tilt rule.
         velocity_window: Poses differenced for velocities.
+        roll_back: Lay the palm flat when the object rolls on past the target, and once it
+            rests one face too far, tip it back toward the wrist (a negative tilt, just past
+            its backward tip-over) onto the target. False rolls on forward, as the paper's
+            palm controller does (its fingers catch an overshoot).
         stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
             ``"flat"`` (default) the one nearest a flat palm, the most braking;
             ``"nearest"`` the one nearest the palm's present tilt, so that the palm has little
@@ -210,8 +234,10 @@ class PalmExpert(TiltPolicy):
         margins: TiltMargins | None = None,
         velocity_window: int = 15,
         stop_at: str = "flat",
+        roll_back: bool = True,
     ) -> None:
         super().__init__(env, velocity_window)
+        self.roll_back = roll_back
         self.margins = margins or TiltMargins()
         if stop_at not in ("nearest", "flat"):
             raise ValueError(f"stop_at={stop_at!r} is not allowed; choose 'nearest' or 'flat'")
@@ -257,6 +283,12 @@ class PalmExpert(TiltPolicy):
             # back), so each restart tips it RETRY_TIP_STEP further.
             tip = min(margins.tip_margin + restarts * RETRY_TIP_STEP, 0.25 * math.pi)
             margins = replace(margins, tip_margin=tip)
+        if event.backward:
+            # Tipping back over r0 (the first cycle of a roll toward the wrist): the mirror of
+            # eq. 8 at rest, just past the tip-over tilt pi/2 - phi0, within friction.
+            phi0 = self.prism.cycle_geometry(face).phi0
+            reach = allowed_tilt_range(self.mu, margins)[1]
+            return -min(tip_over_tilt(phi0) + margins.tip_margin, reach)
         if last and self.stop_at == "nearest":
             rest = min(max(tilt_now, margins.theta_min), margins.theta_max)
             margins = replace(margins, rest_tilt=rest)

@@ -115,8 +115,8 @@ class PalmRollEnv(RollEnv):
     Hand palm-up at its home pose, palm horizontal; the object at rest on ``initial_face``
     with its centre of mass above ``drop_spot``, shifted by up to 2 mm along the palm and
     turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both). The
-    default spot is x = 0 and the z that puts the object's wrist-side edge 3 mm inside the
-    palm's wrist edge (``PalmRollEnv.default_drop_spot``; hand z = -0.0265 m for the 4 cm
+    default spot is x = 0 and the z that puts the object's wrist-side edge 2.5 mm inside the
+    palm's wrist edge (``PalmRollEnv.default_drop_spot``; hand z = -0.027 m for the 4 cm
     cube), so that the whole palm and the straight fingers lie ahead of it to roll on: a
     three-face roll of the cube covers 12 cm, more than the 9.9 cm palm.
 

@@ -136,3 +136,41 @@ def test_each_restart_of_a_roll_that_fell_short_tips_the_object_further() -> Non
     # Rolling on from a moving start is not a restart: the extra margin is for tipping only.
     moving = CycleEvent(landing_face=1, first=False, energy=0.01)
     assert policy._cycle_tilt(moving, 3, 0.3, restarts=2) == policy._cycle_tilt(moving, 3, 0.3)
+
+
+def test_an_object_rolled_one_face_too_far_is_stopped_and_rolled_back() -> None:
+    # The rigid-impact epsilon (1/16) tilts too steeply for this hand: the cube rolls past
+    # the target. With roll_back the expert lays the palm flat, then tips the cube back
+    # toward the wrist (a negative tilt) onto the target; without, it rolls on and is lost.
+    outcomes = {}
+    for roll_back in (True, False):
+        env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2, mass=0.5)
+        policy = PalmExpert(env, epsilon="impact", roll_back=roll_back)
+        info = _episode(env, policy, seed=0)
+        outcomes[roll_back] = (info, policy.episode_log())
+    info, log = outcomes[True]
+    assert info["is_success"]
+    backward = [(event, theta) for _, event, theta in log if event.backward]
+    assert backward and backward[0][0].first and backward[0][0].landing_face == 3
+    assert backward[0][1] < -np.pi / 4  # past the cube's backward tip-over
+    assert all(theta == 0.0 for event, theta in backward if not event.first)
+    info, log = outcomes[False]
+    assert not info["is_success"]
+    assert not any(event.backward for _, event, _ in log)
+
+
+def test_a_backward_restart_follows_the_cycles_toward_the_wrist() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=1, target_face=0)
+    tracker = CycleTracker(env.unwrapped.prior, env.unwrapped.dt)
+    obs, _ = env.reset(seed=0)
+    assert tracker.update(obs["observation"]).landing_face == 1
+    event = tracker.restart(backward=True)
+    assert event.first and event.backward and event.landing_face == 1
+    events = []
+    for _ in range(60):
+        obs, *_ = env.step(env.unwrapped.tilt_action(-np.radians(50.0)))
+        found = tracker.update(obs["observation"])
+        if found is not None:
+            events.append(found)
+    assert events and events[0].backward and not events[0].first
+    assert events[0].landing_face == 0
