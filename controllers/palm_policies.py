@@ -40,6 +40,10 @@ __all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
 #: speed (m/s), held for STALL_TIME (s).
 STALL_SPEED = 0.01
 STALL_TIME = 0.3
+#: With noisy vision an object at rest seems to move: the stall speed is raised by this many
+#: times the tracker's noise speed (CycleTracker.speed_noise, the RMS; at rest the estimate
+#: stays below about twice it).
+STALL_NOISE = 2.5
 #: Extra tip margin (rad) per restart of a roll that fell short (see PalmExpert._cycle_tilt).
 RETRY_TIP_STEP = 0.05
 
@@ -158,7 +162,8 @@ class TiltPolicy:
         if event is None and not done:
             v0, v1, v2 = state.velocity.tolist()
             speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
-            memory["stalled"] = memory["stalled"] + self.dt if speed < STALL_SPEED else 0.0
+            still = speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
+            memory["stalled"] = memory["stalled"] + self.dt if still else 0.0
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
                 memory["restarts"] += 1

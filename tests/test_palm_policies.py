@@ -13,7 +13,7 @@ from controllers import NaiveTilt, PalmExpert
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonCache
 from controllers.epsilon_loop import calibrate_epsilon_in_loop
-from controllers.palm_policies import RETRY_TIP_STEP
+from controllers.palm_policies import RETRY_TIP_STEP, STALL_NOISE, STALL_SPEED
 from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
 
@@ -174,3 +174,23 @@ def test_a_backward_restart_follows_the_cycles_toward_the_wrist() -> None:
             events.append(found)
     assert events and events[0].backward and not events[0].first
     assert events[0].landing_face == 0
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.005])
+def test_the_tracker_knows_how_fast_its_noise_makes_a_resting_object_seem(noise: float) -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", vision_noise_std=noise)
+    tracker = CycleTracker(env.unwrapped.prior, env.unwrapped.dt)
+    obs, _ = env.reset(seed=0)
+    speeds = []
+    for step in range(150):
+        tracker.update(obs["observation"])
+        if step > 20:
+            speeds.append(float(np.linalg.norm(tracker.state.velocity)))
+        obs, *_ = env.step(env.unwrapped.tilt_action(0.0))
+    rms = float(np.sqrt(np.mean(np.square(speeds))))
+    if noise == 0.0:
+        assert tracker.speed_noise < 1e-6 and rms < 1e-3
+    else:
+        # 5 mm of noise makes a still cube seem to move at about 5 cm/s.
+        assert tracker.speed_noise == pytest.approx(rms, rel=0.2)
+        assert max(speeds) < STALL_SPEED + STALL_NOISE * tracker.speed_noise
