@@ -47,6 +47,7 @@ from controllers.finger_corrections import (
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
 from controllers.hand_kinematics import HandKinematics
 from controllers.palm_policies import PalmExpert
+from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
@@ -74,6 +75,8 @@ APPROACH_HEIGHT = 0.04
 LIFT_HEIGHT = 0.10
 #: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
 SETTLE_SPEED = 0.01
+#: Weight of a new vision reading in the filter of the held object's corners (palm frame).
+HELD_GAIN = 0.1
 SETTLE_TIME = 0.3
 
 
@@ -166,6 +169,8 @@ class ExpertPolicy:
             "hold": joints,
             "bend": 0.0,
             "push": None,
+            "table": CornerAverage(),
+            "held": HeldCorners(HELD_GAIN),
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -187,8 +192,11 @@ class ExpertPolicy:
             target["mount_yaw"] = math.pi
             s = _smooth(t / PHASE_TIME["yaw"])
             target = _blend(start, target, s)
+            # The object rests on the table meanwhile: average its corners for the plan.
+            memory["table"].add(self.layout.vision(obs))
             if t >= PHASE_TIME["yaw"]:
-                pos, rot = self._object_pose(obs)
+                corners = memory["table"].mean()
+                pos, rot = estimate_pose(self.prior.tracked_corners, corners)
                 arm = np.array([target[j] for j in ARM_JOINTS])
                 plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=GRASP_DEPTH)
                 memory["plan"] = plan
@@ -249,7 +257,10 @@ class ExpertPolicy:
         """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp."""
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
-        pos, rot = self._object_pose(obs)
+        palm_pos, palm_rot = self.layout.palm_pose(obs)
+        held: HeldCorners = memory["held"]
+        corners = held.update(self.layout.vision(obs), palm_pos, palm_rot)
+        pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
         torques = holding_torques(
             self.kin,
