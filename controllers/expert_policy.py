@@ -22,7 +22,14 @@ What the release learned from rendered episodes (cube, 0.1 and 1 kg):
   straight fingers.
 * A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
   and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
-  GRASP_DEPTH deeper.
+  GRASP_DEPTH deeper. At 12 mm the 1 kg trapezoid (held on its legs, which narrow toward the
+  palm) lost the ring finger's contact in the lift, turned about the middle finger-thumb line
+  and fell out during the turn (0/20); 25 mm holds it (10/10 in a 10-seed sweep of 0, 12, 20,
+  25, 30, 35 mm).
+* With 5 mm vision noise a grasp planned from one reading missed the cube by millimetres; the
+  plan uses the corners averaged over the ``yaw`` phase (the object lies still meanwhile) and
+  the holding forces the corners filtered in the palm frame
+  (:mod:`controllers.vision_filter`).
 
 It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
 only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
@@ -48,7 +55,7 @@ from controllers.grasp import GraspPlan, holding_torques, plan_grasp
 from controllers.hand_kinematics import HandKinematics
 from controllers.palm_policies import PalmExpert
 from controllers.vision_filter import CornerAverage, HeldCorners
-from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, GRASP_DEPTH, HAND_JOINTS, HELD_GAIN
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
 
@@ -68,15 +75,11 @@ PHASE_TIME = {
     "transport": 0.4,
     "release": 0.1,
 }
-#: How far (m) below the faces' middles (palm-down) the contact points are aimed.
-GRASP_DEPTH = 0.012
 #: Height (m) of the pre-grasp above the grasp pose, and of the lift.
 APPROACH_HEIGHT = 0.04
 LIFT_HEIGHT = 0.10
 #: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
 SETTLE_SPEED = 0.01
-#: Weight of a new vision reading in the filter of the held object's corners (palm frame).
-HELD_GAIN = 0.1
 SETTLE_TIME = 0.3
 
 

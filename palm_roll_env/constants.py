@@ -26,10 +26,12 @@ __all__ = [
     "DEFAULT_FRICTION",
     "FINGERS",
     "FINGERTIP_SITES",
+    "GRASP_DEPTH",
     "GRAVITY",
     "HAND_ACTUATORS",
     "HAND_HOME_POS",
     "HAND_JOINTS",
+    "HELD_GAIN",
     "OBJECT_BODY",
     "OBJECT_JOINT",
     "PALM_BODY",
@@ -170,3 +172,10 @@ CAMERAS: Final[tuple[str, ...]] = ("overview", "side")
 #: Names the scene builder gives the object.
 OBJECT_BODY: Final[str] = "object"
 OBJECT_JOINT: Final[str] = "object_free"
+
+# --- the full expert's grasp (controllers.expert_policy) -------------------------------------
+#: How far (m) beyond the joining faces' middles, away from the palm along its normal, the
+#: grasp's contact points are aimed (the fingertips' capsules touch above the aimed point).
+GRASP_DEPTH: Final[float] = 0.025
+#: Weight of a new vision reading in the filter of the held object's corners (palm frame).
+HELD_GAIN: Final[float] = 0.1
