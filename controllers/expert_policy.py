@@ -22,7 +22,14 @@ What the release learned from rendered episodes (cube, 0.1 and 1 kg):
   straight fingers.
 * A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
   and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
-  GRASP_DEPTH deeper.
+  GRASP_DEPTH deeper. At 12 mm the 1 kg trapezoid (held on its legs, which narrow toward the
+  palm) lost the ring finger's contact in the lift, turned about the middle finger-thumb line
+  and fell out during the turn (0/20); 25 mm holds it (10/10 in a 10-seed sweep of 0, 12, 20,
+  25, 30, 35 mm).
+* With 5 mm vision noise a grasp planned from one reading missed the cube by millimetres; the
+  plan uses the corners averaged over the ``yaw`` phase (the object lies still meanwhile) and
+  the holding forces the corners filtered in the palm frame
+  (:mod:`controllers.vision_filter`).
 
 It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
 only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
@@ -47,7 +54,8 @@ from controllers.finger_corrections import (
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
 from controllers.hand_kinematics import HandKinematics
 from controllers.palm_policies import PalmExpert
-from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
+from controllers.vision_filter import CornerAverage, HeldCorners
+from palm_roll_env.constants import ARM_JOINTS, GRASP_DEPTH, HAND_JOINTS, HELD_GAIN
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
 
@@ -67,8 +75,6 @@ PHASE_TIME = {
     "transport": 0.4,
     "release": 0.1,
 }
-#: How far (m) below the faces' middles (palm-down) the contact points are aimed.
-GRASP_DEPTH = 0.012
 #: Height (m) of the pre-grasp above the grasp pose, and of the lift.
 APPROACH_HEIGHT = 0.04
 LIFT_HEIGHT = 0.10
@@ -166,6 +172,8 @@ class ExpertPolicy:
             "hold": joints,
             "bend": 0.0,
             "push": None,
+            "table": CornerAverage(),
+            "held": HeldCorners(HELD_GAIN),
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -187,8 +195,11 @@ class ExpertPolicy:
             target["mount_yaw"] = math.pi
             s = _smooth(t / PHASE_TIME["yaw"])
             target = _blend(start, target, s)
+            # The object rests on the table meanwhile: average its corners for the plan.
+            memory["table"].add(self.layout.vision(obs))
             if t >= PHASE_TIME["yaw"]:
-                pos, rot = self._object_pose(obs)
+                corners = memory["table"].mean()
+                pos, rot = estimate_pose(self.prior.tracked_corners, corners)
                 arm = np.array([target[j] for j in ARM_JOINTS])
                 plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=GRASP_DEPTH)
                 memory["plan"] = plan
@@ -249,7 +260,10 @@ class ExpertPolicy:
         """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp."""
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
-        pos, rot = self._object_pose(obs)
+        palm_pos, palm_rot = self.layout.palm_pose(obs)
+        held: HeldCorners = memory["held"]
+        corners = held.update(self.layout.vision(obs), palm_pos, palm_rot)
+        pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
         torques = holding_torques(
             self.kin,
