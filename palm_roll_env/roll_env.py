@@ -11,6 +11,7 @@ state and in what counts as a failure; they fill in the hooks :meth:`RollEnv._re
 from __future__ import annotations
 
 import math
+import operator
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
@@ -68,6 +69,8 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
 _DIVERGENCE_INDEX = tuple(int(w) for w in _DIVERGENCE_WARNINGS)
+#: NumPy's arctan2, not math.atan2: the reward's angle as the array formula rounds it.
+_arctan2 = np.arctan2
 #: The mount tilt actuator's index among the env's actuators.
 _TILT = ARM_JOINTS.index("mount_tilt")
 _SLIDE_X = ARM_JOINTS.index("mount_x")
@@ -282,6 +285,21 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._hand_qvel = as_index(sim.hand_qvel)
         self._arm_qpos = as_index(sim.arm_qpos)
         self._actuators = as_index(sim.actuator_ids)
+        # The action's entries in the order of MuJoCo's ctrl (the arm's actuators come last
+        # there), and where in ctrl they go: all of it, as a slice, for the scene's model.
+        order = np.argsort(sim.actuator_ids, kind="stable")
+        self._ctrl_order = order
+        slots = order.tolist()
+        self._to_ctrl_order = (
+            operator.itemgetter(*slots) if len(slots) > 1 else lambda v: (v[slots[0]],)
+        )
+        self._ctrl_slots = as_index(np.asarray(sim.actuator_ids)[order])
+        self._half_ctrl_order = self._ctrl_half[order].tolist()
+        self._mid_ctrl_order = self._ctrl_mid[order].tolist()
+        self._tilt_slot = int(np.flatnonzero(order == _TILT)[0])
+        #: The hold controls in ctrl order, and the _hold_ctrl array they were read from.
+        self._hold_in_ctrl_order: NDArray[np.float64] | None = None
+        self._hold_of: NDArray[np.float64] | None = None
         self._tilt_id = int(sim.actuator_ids[_TILT])
         self._slide_x_id = int(sim.actuator_ids[_SLIDE_X])
         self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
@@ -290,6 +308,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         #: The prism whose inertia _inertia_rows holds (upper triangle, object frame).
         self._inertia_of: PrismSpec | None = None
         self._inertia_rows = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        self._object_mass = 0.0
+        self._model, self._data = sim.model, data
+        self._object_body = sim.object_body
         self._tilt_half = float(self._ctrl_half[_TILT])
         #: Flat 9-vectors of the palm's and the object's orientation (for mju_mat2Quat).
         self._palm_xmat = data.site_xmat[sim.palm_site]
@@ -463,7 +484,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             reward = info["reward_distance"] + info["reward_success"] + info["reward_drop"]
         else:
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
-        terminated = bool(unstable or dropped or info["is_success"])
         if self.render_mode == "human":
             self.render()
         return (
@@ -473,7 +493,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 "desired_goal": obs["desired_goal"].copy(),
             },
             reward,
-            terminated,
+            bool(unstable or dropped or info["is_success"]),
             False,
             info,
         )
@@ -481,21 +501,26 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
         """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0); ``a`` is kept.
 
-        Float32 actions are clipped in float32, which is exact, and widened to float64 exactly
-        where they meet the float64 control ranges.
+        The action's entries are read as Python floats (a float32 entry widens exactly), clipped
+        and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
+        rounds them, in the order of MuJoCo's ctrl, which then takes them in one slice write.
         """
         tilt_step = self._tilt_step
         if self._full:
-            a = np.maximum(a, -1.0)  # a new array; NaN stays NaN here ...
-            np.minimum(a, 1.0, out=a)
-            if math.isnan(np.add.reduce(a)):
-                a[np.isnan(a)] = 0.0  # ... and becomes 0 (inf was clipped to +-1)
-            ctrl = a * self._ctrl_half
-            ctrl += self._ctrl_mid
-            change = ctrl.item(_TILT) - self._tilt_target
+            ctrl = [
+                (0.0 if x != x else (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))) * h + m
+                for x, h, m in zip(
+                    self._to_ctrl_order(a.tolist()),
+                    self._half_ctrl_order,
+                    self._mid_ctrl_order,
+                    strict=True,
+                )
+            ]
+            slot = self._tilt_slot
+            change = ctrl[slot] - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
-            ctrl[_TILT] = self._tilt_target
-            self._ctrl[self._actuators] = ctrl
+            ctrl[slot] = self._tilt_target
+            self._ctrl[self._ctrl_slots] = ctrl
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
@@ -505,8 +530,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         change = self._tilt_mid + x * self._tilt_half - self._tilt_target
         self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
         hold = self._hold_ctrl
+        if hold is not self._hold_of:  # a new episode's hold pose: in ctrl order, once
+            self._hold_in_ctrl_order = hold[self._ctrl_order]
+            self._hold_of = hold
         ctrl = self._ctrl
-        ctrl[self._actuators] = hold
+        ctrl[self._ctrl_slots] = self._hold_in_ctrl_order
         ctrl[self._tilt_id] = self._tilt_target
         if self.tilt_axis:
             # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
@@ -528,12 +556,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- observation -----------------------------------------------------------------------
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
-        vertices = self.sensor.measure(sim._object_pos, sim._object_rot, self.np_random)
+        vision = self.sensor._measure_flat(
+            self._object_xmat.tolist(), sim._object_pos.tolist(), self.np_random
+        )
         palm_quat = np.empty(4)
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
-        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation_floats(vertices)
+        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator._rotation_of_flat(vision)
         _, p01, p02, _, p11, p12, _, p21, p22 = self._palm_xmat.tolist()
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views
@@ -544,12 +574,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self._qpos[self._arm_qpos],
             )
         observation = np.concatenate(
-            (vertices.ravel(), joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
+            (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
         )
+        # The desired goal is the env's own array: the obs dicts the env keeps are never
+        # handed out (step and reset return copies).
         return {
             "observation": observation,
             "achieved_goal": np.array([math.cos(angle), math.sin(angle)]),
-            "desired_goal": self._desired_goal.copy(),
+            "desired_goal": self._desired_goal,
         }
 
     @staticmethod
@@ -604,16 +636,21 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
     ) -> dict[str, Any]:
         sim = self.sim
+        # Both orientations as floats, once, for the resting face, the energy and the tilt.
+        obj = self._object_xmat.tolist()
+        palm = self._palm_xmat.tolist()
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self._object_xmat)
         raw = self._velocity
-        mujoco.mj_objectVelocity(sim.model, sim.data, self._body_type, sim.object_body, raw, 0)
+        mujoco.mj_objectVelocity(
+            self._model, self._data, self._body_type, self._object_body, raw, 0
+        )
         w0, w1, w2, v0, v1, v2 = raw.tolist()  # MuJoCo's order: angular, then linear
         velocity = np.array([v0, v1, v2, w0, w1, w2])
         speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
         spin = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        face = sim.resting_face()
+        face = sim._resting_face_of(obj, palm)
         contacts, on_table, on_floor, held = sim._contact_summary()
         # Resting on the hand: supported from below by the palm or the straight fingers only,
         # not held by a finger from the side, not touching the table.
@@ -621,9 +658,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED
         self._rest_steps = self._rest_steps + 1 if resting and on_hand else 0
         at_rest = self._rest_steps * self.dt >= AT_REST_TIME
-        success = bool(at_rest and face == self.target_face and not unstable and not dropped)
-        energy = self._kinetic_energy(speed_sq, (w0, w1, w2))
-        tilt = self._palm_tilt()
+        unstable, dropped = bool(unstable), bool(dropped)
+        success = at_rest and face == self.target_face and not unstable and not dropped
+        energy = self._kinetic_energy(speed_sq, (w0, w1, w2), obj)
+        # The palm's tilt (_palm_tilt): hand +z is the third column.
+        tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
         pos = sim._object_pos.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
         # finite arrays as they are, so testing a sum is enough.
@@ -640,17 +679,23 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "palm_tilt": tilt if math.isfinite(tilt) else float(np.nan_to_num(tilt)),
             "contact_count": contacts,
             "on_hand": on_hand,
-            "at_rest": bool(at_rest),
-            "dropped": bool(dropped),
-            "sim_unstable": bool(unstable),
+            "at_rest": at_rest,
+            "dropped": dropped,
+            "sim_unstable": unstable,
             "is_success": success,
-            "time": float(sim.data.time),
+            "time": self._data.time,
             "perturbation_force": self._perturbation_force.copy(),
         }
         if self._plain_reward:
-            info.update(
-                self._scalar_reward_terms(obs["achieved_goal"], bool(dropped), bool(at_rest))
+            # _scalar_reward_terms, written out here.
+            a0, a1 = obs["achieved_goal"].tolist()
+            d0, d1 = self._desired
+            distance = abs(float(_arctan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1)))
+            info["reward_distance"] = -DISTANCE_WEIGHT * distance / math.pi
+            info["reward_success"] = SUCCESS_BONUS * (
+                (distance < GOAL_TOLERANCE) and at_rest and not dropped
             )
+            info["reward_drop"] = -DROP_PENALTY * dropped
         else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
@@ -676,25 +721,34 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "reward_drop": -DROP_PENALTY * dropped,
         }
 
-    def _kinetic_energy(self, speed_sq: float, angular: tuple[float, float, float]) -> float:
+    def _kinetic_energy(
+        self,
+        speed_sq: float,
+        angular: tuple[float, float, float],
+        rot: list[float] | None = None,
+    ) -> float:
         """Eq. 5 on the true state: 1/2 (m v^2 + w^T I w), I the world-frame inertia.
 
         ``w^T (R I_body R^T) w`` is taken as ``b^T I_body b`` with ``b = R^T w``, the angular
-        velocity in the object frame (the same number, fewer operations).
+        velocity in the object frame (the same number, fewer operations). ``rot``: the object's
+        orientation's 9 entries row by row, if already read.
         """
         w0, w1, w2 = angular
         prism = self._prism
         if prism is not self._inertia_of:  # a new episode's object: its inertia, as floats
             (i00, i01, i02), (_, i11, i12), (_, _, i22) = prism.inertia.tolist()
             self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._object_xmat.tolist()
+            self._object_mass = prism.mass
+        if rot is None:
+            rot = self._object_xmat.tolist()
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         b0 = r00 * w0 + r10 * w1 + r20 * w2
         b1 = r01 * w0 + r11 * w1 + r21 * w2
         b2 = r02 * w0 + r12 * w1 + r22 * w2
         (i00, i01, i02), (i11, i12, i22) = self._inertia_rows
         spin = i00 * b0 * b0 + i11 * b1 * b1 + i22 * b2 * b2
         spin += 2.0 * (i01 * b0 * b1 + i02 * b0 * b2 + i12 * b1 * b2)
-        return 0.5 * (prism.mass * speed_sq + spin)
+        return 0.5 * (self._object_mass * speed_sq + spin)
 
     def _palm_tilt(self) -> float:
         """The palm's tilt: the angle of hand +z below the horizontal (the paper's theta)."""

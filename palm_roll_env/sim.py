@@ -122,6 +122,9 @@ class HandSim:
         self._object_pos = d.xpos[self.object_body]
         self._object_rot = d.xmat[self.object_body].reshape(3, 3)
         self._object_com = d.xipos[self.object_body]
+        #: The same orientations as flat 9-vectors (tolist gives the 9 floats row by row).
+        self._palm_xmat = d.site_xmat[self.palm_site]
+        self._object_xmat = d.xmat[self.object_body]
         self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
         self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
 
@@ -248,8 +251,13 @@ class HandSim:
         f's outward normal (0, ny, nz) in the object frame has the hand-y component
         ``ny u1 + nz u2`` with ``u = R_object^T n_palm``; the first face with the least wins.
         """
-        _, o01, o02, _, o11, o12, _, o21, o22 = self._object_rot.ravel().tolist()
-        n0, n1, n2 = self._palm_normal.tolist()
+        return self._resting_face_of(self._object_xmat.tolist(), self._palm_xmat.tolist())
+
+    def _resting_face_of(self, obj: list[float], palm: list[float]) -> int:
+        """:meth:`resting_face` from the object's and the palm's 3x3 orientations, each as its
+        9 entries row by row (the step reads them once for all of its readings)."""
+        _, o01, o02, _, o11, o12, _, o21, o22 = obj
+        n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the palm rotation's second column
         u1 = o01 * n0 + o11 * n1 + o21 * n2
         u2 = o02 * n0 + o12 * n1 + o22 * n2
         best, lowest = 0, math.inf

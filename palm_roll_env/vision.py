@@ -192,6 +192,7 @@ class PoseEstimator:
         self._p_rows = self._p_centred.tolist()
         self._key = p.tobytes()
         self._shape = p.shape
+        self._flat_shape = (p.size,)
         #: Coplanar points: their plane coordinates (a_i1, a_i2) and the basis e1, e2, n.
         self._plane: tuple[list[list[float]], list[float], list[float], list[float]] | None = None
         _, s, vh = np.linalg.svd(self._p_centred)
@@ -202,24 +203,41 @@ class PoseEstimator:
             self._plane = (coords.tolist(), e1.tolist(), e2.tolist(), normal.tolist())
 
     def _fit(
-        self, observed: NDArray[np.float64], mean: tuple[float, float, float] | None
+        self,
+        observed: NDArray[np.float64],
+        mean: tuple[float, float, float] | None,
+        values: list[float] | None = None,
     ) -> tuple[float, ...] | None:
         """The rotation's 9 entries row by row, from the memo when these points were the last
-        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known."""
+        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known;
+        ``values``: their coordinates as a flat list of floats, if known."""
         global _last_fit
-        key = observed.tobytes() if observed.shape == self._shape else None
+        shape = observed.shape
+        key = observed.tobytes() if shape == self._shape or shape == self._flat_shape else None
         last = _last_fit
         if key is not None and last is not None and last[1] == key and last[0] == self._key:
             return last[2]
         rot: tuple[float, ...] | None = None
         if self._plane is not None and key is not None:
-            rot = self._planar_rotation(observed, mean)
+            rot = self._planar_rotation(
+                observed.ravel().tolist() if values is None else values, mean
+            )
         if rot is None:
+            q = observed.reshape(self._shape) if key is not None else observed
             q_mean = None if mean is None else np.array(mean)
-            matrix = self._rotation(self._p_rows, observed, q_mean)
+            matrix = self._rotation(self._p_rows, q, q_mean)
             rot = None if matrix is None else tuple(matrix.ravel().tolist())
         if rot is not None and key is not None and observed.dtype == np.float64:
             _last_fit = (self._key, key, rot)
+        return rot
+
+    def _rotation_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, ...]:
+        """:meth:`rotation_floats` of the points given as one flat (3k,) float64 vector (the
+        observation's vision block): the same numbers, without the reshape."""
+        rot = self._fit(flat, None)
+        if rot is None:
+            observed = flat.reshape(-1, 3)
+            return tuple(_scipy_fit(self.model_points, observed)[1].ravel().tolist())
         return rot
 
     def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
@@ -236,15 +254,16 @@ class PoseEstimator:
 
         The position is ``mean(q) - R mean(p)``; :meth:`pose` gives the same numbers as arrays.
         """
-        rows = observed.tolist()
+        values = observed.ravel().tolist()
         x = y = z = 0.0
-        for qx, qy, qz in rows:
+        it = iter(values)
+        for qx, qy, qz in zip(it, it, it, strict=True):
             x += qx
             y += qy
             z += qz
-        k = len(rows)
+        k = len(values) // 3
         mx, my, mz = x / k, y / k, z / k
-        rot = self._fit(observed, (mx, my, mz))
+        rot = self._fit(observed, (mx, my, mz), values)
         if rot is None:
             origin, matrix = _scipy_fit(self.model_points, observed)
             return (*origin.tolist(),), tuple(matrix.ravel().tolist())  # type: ignore[return-value]
@@ -269,29 +288,31 @@ class PoseEstimator:
         return np.array(origin), np.array(rot).reshape(3, 3)
 
     def _planar_rotation(
-        self, q: NDArray[np.float64], mean: tuple[float, float, float] | None
+        self, values: list[float], mean: tuple[float, float, float] | None
     ) -> tuple[float, ...] | None:
         """The closed-form fit for coplanar model points (module docstring); None: use the SVD.
 
-        None when the points are not finite or the observed ones are close to collinear.
+        ``values``: the observed points' coordinates, flat (x0, y0, z0, x1, ...). None when the
+        points are not finite or the observed ones are close to collinear.
         """
         plane = self._plane
         assert plane is not None
         coords, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
-        rows = q.tolist()
         if mean is None:
             x = y = z = 0.0
-            for qx, qy, qz in rows:
+            it = iter(values)
+            for qx, qy, qz in zip(it, it, it, strict=True):
                 x += qx
                 y += qy
                 z += qz
-            k = len(rows)
+            k = len(coords)
             mx, my, mz = x / k, y / k, z / k
         else:
             mx, my, mz = mean
         # C = sum_i (q_i - mean q) a_i^T, by its two columns c and d.
         c0 = c1 = c2 = d0 = d1 = d2 = 0.0
-        for (qx, qy, qz), (a1, a2) in zip(rows, coords, strict=True):
+        it = iter(values)
+        for (a1, a2), qx, qy, qz in zip(coords, it, it, it, strict=True):
             qx -= mx
             qy -= my
             qz -= mz
@@ -420,6 +441,9 @@ class VisionSensor:
     def __init__(self, corners: NDArray[np.float64], count: int, noise_std: float) -> None:
         self.indices = spread_corners(np.asarray(corners, dtype=float), count)
         self.model_points = np.asarray(corners, dtype=float)[self.indices]
+        #: The rows of model_points as float tuples, and the array they were read from.
+        self._rows: tuple[tuple[float, ...], ...] = ()
+        self._rows_of: NDArray[np.float64] | None = None
         self.noise_std = noise_std
 
     @property
@@ -439,19 +463,29 @@ class VisionSensor:
         self, pos: NDArray[np.float64], rot: NDArray[np.float64], rng: np.random.Generator
     ) -> NDArray[np.float64]:
         """World positions (count, 3) of the tracked corners of an object at pose (pos, rot)."""
+        flat = self._measure_flat(rot.ravel().tolist(), pos.tolist(), rng)
+        return flat.reshape(-1, 3)
+
+    def _measure_flat(
+        self, rot: list[float], pos: list[float], rng: np.random.Generator
+    ) -> NDArray[np.float64]:
+        """:meth:`measure` flat, (3 count,), from the rotation's 9 entries row by row and the
+        position as floats: the same numbers and the same draws from ``rng``."""
+        points = self.model_points
+        if points is not self._rows_of:  # model_points reassigned: its rows afresh
+            self._rows, self._rows_of = tuple(map(tuple, points.tolist())), points
         # model_points @ rot.T + pos, in floats (a few dozen products: no BLAS call).
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot.ravel().tolist()
-        x, y, z = pos.tolist()
-        exact = np.array(
-            [
-                [
-                    r00 * px + r01 * py + r02 * pz + x,
-                    r10 * px + r11 * py + r12 * pz + y,
-                    r20 * px + r21 * py + r22 * pz + z,
-                ]
-                for px, py, pz in self.model_points.tolist()
-            ]
-        )
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        x, y, z = pos
+        exact: list[float] = []
+        for px, py, pz in self._rows:
+            exact += (
+                r00 * px + r01 * py + r02 * pz + x,
+                r10 * px + r11 * py + r12 * pz + y,
+                r20 * px + r21 * py + r22 * pz + z,
+            )
+        flat = np.array(exact)
         if self._noise_std == 0.0:
-            return exact
-        return exact + rng.normal(0.0, self._noise_std, size=exact.shape)
+            return flat
+        flat += rng.normal(0.0, self._noise_std, size=(len(self._rows), 3)).ravel()
+        return flat
