@@ -661,7 +661,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         unstable, dropped = bool(unstable), bool(dropped)
         success = at_rest and face == self.target_face and not unstable and not dropped
         energy = self._kinetic_energy(speed_sq, (w0, w1, w2), obj)
-        # The palm's tilt (_palm_tilt): hand +z is the third column.
+        # The palm's tilt: the angle of hand +z (the third column) below the horizontal (the
+        # paper's theta).
         tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
         pos = sim._object_pos.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
@@ -687,7 +688,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "perturbation_force": self._perturbation_force.copy(),
         }
         if self._plain_reward:
-            # _scalar_reward_terms, written out here.
+            # reward_terms of this one goal pair in floats: the same operations in the same
+            # order as the array version, hence the same numbers (np.arctan2, not math.atan2,
+            # which may round differently), so that compute_reward reproduces the reward.
             a0, a1 = obs["achieved_goal"].tolist()
             d0, d1 = self._desired
             distance = abs(float(_arctan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1)))
@@ -699,27 +702,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
-
-    def _scalar_reward_terms(
-        self, achieved_goal: NDArray[np.float64], dropped: bool, at_rest: bool
-    ) -> dict[str, float]:
-        """:meth:`reward_terms` of one goal pair against this env's desired goal, in floats.
-
-        The same operations in the same order as the array version, hence the same numbers
-        (``np.arctan2``, not ``math.atan2``, which may round differently), so that
-        :meth:`compute_reward` reproduces the step's reward exactly.
-        """
-        a0, a1 = achieved_goal.tolist()
-        d0, d1 = self._desired
-        cos = a0 * d0 + a1 * d1
-        sin = a0 * d1 - a1 * d0
-        distance = abs(float(np.arctan2(sin, cos)))
-        return {
-            "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS
-            * ((distance < GOAL_TOLERANCE) and at_rest and not dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
 
     def _kinetic_energy(
         self,
@@ -749,11 +731,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         spin = i00 * b0 * b0 + i11 * b1 * b1 + i22 * b2 * b2
         spin += 2.0 * (i01 * b0 * b1 + i02 * b0 * b2 + i12 * b1 * b2)
         return 0.5 * (self._object_mass * speed_sq + spin)
-
-    def _palm_tilt(self) -> float:
-        """The palm's tilt: the angle of hand +z below the horizontal (the paper's theta)."""
-        _, _, z0, _, _, z1, _, _, z2 = self._palm_xmat.tolist()  # hand +z: the third column
-        return math.atan2(-z2, math.hypot(z0, z1))
 
     # --- simulation health -----------------------------------------------------------------
     def _divergence_count(self) -> int:

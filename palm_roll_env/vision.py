@@ -233,12 +233,19 @@ class PoseEstimator:
 
     def _rotation_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, ...]:
         """:meth:`rotation_floats` of the points given as one flat (3k,) float64 vector (the
-        observation's vision block): the same numbers, without the reshape."""
-        rot = self._fit(flat, None)
-        if rot is None:
-            observed = flat.reshape(-1, 3)
-            return tuple(_scipy_fit(self.model_points, observed)[1].ravel().tolist())
-        return rot
+        observation's vision block, which the caller guarantees): the same numbers, remembered
+        the same way, without the shape and dtype checks."""
+        global _last_fit
+        key = flat.tobytes()
+        last = _last_fit
+        if last is not None and last[1] == key and last[0] == self._key:
+            return last[2]
+        if self._plane is not None:
+            rot = self._planar_rotation(flat.tolist(), None)
+            if rot is not None:
+                _last_fit = (self._key, key, rot)
+                return rot
+        return self.rotation_floats(flat.reshape(self._shape))
 
     def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
         """The fitted rotation's 9 entries, row by row, as floats (what :meth:`rotation` holds)."""
