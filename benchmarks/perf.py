@@ -3,7 +3,8 @@
 ``palm-roll-bench perf`` measures, in one run, on the same compiled model and the same machine:
 
 * **raw physics**: ``mujoco.mj_step(model, data, nstep=frame_skip)`` replaying the very
-  trajectory the environment runs (its controls, written before every call), the ceiling;
+  trajectory the environment runs (its controls, written before every call), the ceiling,
+  on one ``MjData`` kept over the rounds as the environment keeps its own;
 * **the environment**: ``env.unwrapped.step`` and the ``gymnasium.make`` env (its default
   wrappers) on the same actions from the same seeded resets, in physics steps per second
   (env steps x ``frame_skip``), and their ratio to the raw rate; the real-time factor
@@ -26,7 +27,9 @@ resets, as a user sees them).
 
 The workload of ``PalmRoll-v0`` is the expert rolling the cube two faces (seeded episodes one
 after the other, recorded once and replayed); that of ``GraspRoll-v0`` is seeded uniform
-random actions. The result is printed as a table and written as JSON (:data:`JSON_KEYS`).
+random actions. The result is printed as a table and written as JSON (:data:`JSON_KEYS`), with
+the machine's load average before and after the run (``machine["load_average"]``,
+``machine["load_average_after"]``).
 """
 
 from __future__ import annotations
@@ -184,10 +187,19 @@ def _record(env_id: str, config: PerfConfig) -> tuple[gym.Env[Any, Any], list[_E
 
 
 def _time_raw(
-    model: mujoco.MjModel, episodes: Sequence[_Episode], nstep: int, clock: Callable[[], float]
+    model: mujoco.MjModel,
+    episodes: Sequence[_Episode],
+    nstep: int,
+    clock: Callable[[], float],
+    data: mujoco.MjData | None = None,
 ) -> tuple[float, bool]:
-    """Seconds of mj_step over the recorded trajectory, and whether it ends where the env did."""
-    data = mujoco.MjData(model)
+    """Seconds of mj_step over the recorded trajectory, and whether it ends where the env did.
+
+    ``data``: the MjData to step, kept from round to round as the env keeps its own (a fresh
+    one per round pays first touches of its arena that the env's long-lived data does not).
+    """
+    if data is None:
+        data = mujoco.MjData(model)
     ctrl = data.ctrl
     step = mujoco.mj_step
     seconds, same = 0.0, True
@@ -232,8 +244,9 @@ def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
     steps = sum(len(e.actions) for e in episodes)
     physics = steps * nstep
     clock = config.timer
+    raw_data = mujoco.MjData(model)
     runners: dict[str, Callable[[], tuple[float, bool]]] = {
-        "raw": lambda: _time_raw(model, episodes, nstep, clock),
+        "raw": lambda: _time_raw(model, episodes, nstep, clock, raw_data),
         "unwrapped": lambda: _time_env(base, episodes, clock),
         "make": lambda: _time_env(env, episodes, clock),
     }
@@ -412,8 +425,16 @@ def measure_grid(config: PerfConfig) -> dict[str, Any]:
 
 
 # --- the whole run -------------------------------------------------------------------------
+def _load_average() -> list[float] | None:
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except (AttributeError, OSError):  # not on every platform
+        return None
+
+
 def _machine() -> dict[str, Any]:
     return {
+        "load_average": _load_average(),
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
         "cpu_count": os.cpu_count(),
@@ -466,6 +487,7 @@ def run_perf(config: PerfConfig, progress: IO[str] | None = None) -> dict[str, A
         say(f"evaluation grid: {config.controller}, 1 and 2 workers")
         result["grid"] = measure_grid(config)
         ratios["grid/speedup_2_workers"] = result["grid"]["speedup_2_workers"]
+    result["machine"]["load_average_after"] = _load_average()
     result["ratios"] = ratios
     result["targets"] = _targets(ratios)
     return result
@@ -485,6 +507,9 @@ def format_report(result: dict[str, Any]) -> str:
         f"palm-roll perf  ({machine['processor']}, {machine['cpu_count']} CPUs, "
         f"Python {machine['python']}, MuJoCo {machine['mujoco']}, NumPy {machine['numpy']})"
     )
+    loads = machine.get("load_average"), machine.get("load_average_after")
+    if loads[0] and loads[1]:
+        lines.append(f"load average (1, 5, 15 min) before {loads[0]}, after {loads[1]}")
     if result["envs"]:
         lines.append("")
         lines.append(
