@@ -556,15 +556,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- observation -----------------------------------------------------------------------
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
-        vision = self.sensor._measure_flat(
-            self._object_xmat.tolist(), sim._object_pos.tolist(), self.np_random
-        )
+        palm, _, obj, obj_pos = sim._frame_floats()
+        vision = self.sensor._measure_flat(obj, obj_pos, self.np_random)
         palm_quat = np.empty(4)
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator._rotation_of_flat(vision)
-        _, p01, p02, _, p11, p12, _, p21, p22 = self._palm_xmat.tolist()
+        _, p01, p02, _, p11, p12, _, p21, p22 = palm
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views
         if joints is None:
@@ -636,9 +635,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
     ) -> dict[str, Any]:
         sim = self.sim
-        # Both orientations as floats, once, for the resting face, the energy and the tilt.
-        obj = self._object_xmat.tolist()
-        palm = self._palm_xmat.tolist()
+        # Both orientations as floats, read once per step, for the face, the energy, the tilt.
+        palm, _, obj, _ = sim._frame_floats()
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self._object_xmat)
         raw = self._velocity

@@ -76,6 +76,7 @@ class HandSim:
         self._reading = False
         self._summary: tuple[int, bool, bool, bool] | None = None
         self._contacts: tuple[NDArray[np.intp], NDArray[np.float64]] | None = None
+        self._frames: tuple[list[float], list[float], list[float], list[float]] | None = None
         self.prism = prism
         self.variation = variation or ShapeVariation()
         self.model = build_model(prism, self.variation)
@@ -145,15 +146,31 @@ class HandSim:
     def begin_readout(self) -> None:
         """Reuse what is worked out from the state until :meth:`end_readout` (same state)."""
         self._reading = True
-        self._summary = self._contacts = None
+        self._summary = self._contacts = self._frames = None
 
     def end_readout(self) -> None:
         """Read MuJoCo's data afresh again at every call."""
         self._reading = False
-        self._summary = self._contacts = None
+        self._summary = self._contacts = self._frames = None
+
+    def _frame_floats(self) -> tuple[list[float], list[float], list[float], list[float]]:
+        """The palm's and the object's orientation (9 entries, row by row) and position, as
+        floats: (palm rotation, palm position, object rotation, object position). Read once
+        per readout bracket (the step's readings all start from them), afresh outside one."""
+        found = self._frames
+        if found is None:
+            found = (
+                self._palm_xmat.tolist(),
+                self._palm_pos.tolist(),
+                self._object_xmat.tolist(),
+                self._object_pos.tolist(),
+            )
+            if self._reading:
+                self._frames = found
+        return found
 
     def _state_changed(self) -> None:
-        self._summary = self._contacts = None
+        self._summary = self._contacts = self._frames = None
 
     # --- state --------------------------------------------------------------------------
     def reset_palm_up(self) -> None:
@@ -238,7 +255,7 @@ class HandSim:
 
     def com_distance(self) -> float:
         """Distance (m) of the object's centre of mass from the palm centre (``|com_in_hand|``)."""
-        return math.dist(self._object_com.tolist(), self._palm_pos.tolist())
+        return math.dist(self._object_com.tolist(), self._frame_floats()[1])
 
     def object_rot_in_hand(self) -> NDArray[np.float64]:
         """Orientation of the object frame in the hand frame."""
@@ -251,7 +268,8 @@ class HandSim:
         f's outward normal (0, ny, nz) in the object frame has the hand-y component
         ``ny u1 + nz u2`` with ``u = R_object^T n_palm``; the first face with the least wins.
         """
-        return self._resting_face_of(self._object_xmat.tolist(), self._palm_xmat.tolist())
+        palm, _, obj, _ = self._frame_floats()
+        return self._resting_face_of(obj, palm)
 
     def _resting_face_of(self, obj: list[float], palm: list[float]) -> int:
         """:meth:`resting_face` from the object's and the palm's 3x3 orientations, each as its
@@ -324,8 +342,8 @@ class HandSim:
         held = False
         if hand and contact is not None:
             # Height of each hand contact above the palm plane: (p - palm) . n_palm.
-            x, y, z = self._palm_pos.tolist()
-            n0, n1, n2 = self._palm_normal.tolist()
+            palm, (x, y, z), _, _ = self._frame_floats()
+            n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the rotation's second column
             points = contact.pos.tolist()
             for i in hand:
                 p0, p1, p2 = points[i]
