@@ -261,16 +261,15 @@ class PoseEstimator:
 
         The position is ``mean(q) - R mean(p)``; :meth:`pose` gives the same numbers as arrays.
         """
-        values = observed.ravel().tolist()
+        rows = observed.tolist()
         x = y = z = 0.0
-        it = iter(values)
-        for qx, qy, qz in zip(it, it, it, strict=True):
+        for qx, qy, qz in rows:
             x += qx
             y += qy
             z += qz
-        k = len(values) // 3
+        k = len(rows)
         mx, my, mz = x / k, y / k, z / k
-        rot = self._fit(observed, (mx, my, mz), values)
+        rot = self._fit(observed, (mx, my, mz))
         if rot is None:
             origin, matrix = _scipy_fit(self.model_points, observed)
             return (*origin.tolist(),), tuple(matrix.ravel().tolist())  # type: ignore[return-value]
