@@ -119,7 +119,6 @@ class HandSim:
         self._palm_pos = d.site_xpos[self.palm_site]
         self._palm_rot = d.site_xmat[self.palm_site].reshape(3, 3)
         self._palm_rot_t = self._palm_rot.T
-        self._palm_normal = self._palm_rot[:, 1]  # hand +y in the world
         self._object_pos = d.xpos[self.object_body]
         self._object_rot = d.xmat[self.object_body].reshape(3, 3)
         self._object_com = d.xipos[self.object_body]
