@@ -284,7 +284,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._hand_qpos = as_index(sim.hand_qpos)
         self._hand_qvel = as_index(sim.hand_qvel)
         self._arm_qpos = as_index(sim.arm_qpos)
-        self._actuators = as_index(sim.actuator_ids)
         # The action's entries in the order of MuJoCo's ctrl (the arm's actuators come last
         # there), and where in ctrl they go: all of it, as a slice, for the scene's model.
         order = np.argsort(sim.actuator_ids, kind="stable")
