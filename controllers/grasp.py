@@ -103,6 +103,42 @@ def _face_point(prism: PrismSpec, face: int, pos: FloatArray, rot: FloatArray) -
     return pos + rot @ np.array([0.0, mid[0], mid[1]])
 
 
+def _face_depth(
+    prism: PrismSpec,
+    face: int,
+    pos: FloatArray,
+    rot: FloatArray,
+    away: FloatArray,
+    depth: float,
+) -> FloatArray:
+    """Shift (world) of a contact point from the face's middle, ``depth`` away from the palm.
+
+    ``away`` is the palm normal pointing away from the palm (toward the table when the hand is
+    palm-down). On a face that faces up or sideways the shift is ``depth * away`` (a fingertip
+    aimed below the face's end slides down the face to the table). On a face that overhangs
+    the table (its outward normal has a component along ``away``, like the star's lower
+    faces), a fingertip aimed there meets the table beside the face, not the face: the point
+    is moved along the face instead, and only so far that the fingertip's capsule (radius
+    TIP_RADIUS, centred TIP_RADIUS out along the outward normal) stays clear of the table,
+    i.e. of the object's lowest point along ``away``.
+    """
+    f = prism.faces[face]
+    outward = rot @ np.array([0.0, f.normal[0], f.normal[1]])
+    overhang = float(outward @ away)
+    if overhang <= 1e-6:
+        return depth * away
+    along = rot @ np.array([0.0, *(f.r1 - f.r0)])
+    along = along / np.linalg.norm(along)
+    if along @ away < 0.0:
+        along = -along
+    mid = _face_point(prism, face, pos, rot)
+    lowest = float(np.max((prism.vertices3d() @ rot.T + pos) @ away))
+    # Height of the aimed point above the table (along -away) must stay >= R (1 + overhang).
+    room = lowest - float(mid @ away) - TIP_RADIUS * (1.0 + overhang)
+    s = min(depth / float(along @ away), max(room, 0.0) / float(along @ away))
+    return s * along
+
+
 def plan_grasp(
     kin: HandKinematics,
     prism: PrismSpec,
@@ -145,7 +181,9 @@ def plan_grasp(
         outward = rot @ np.array([0.0, f.normal[0], f.normal[1]])
         side = float(np.sign(edge @ palm_rot[:, 0])) or 1.0
         points[finger] = (
-            _face_point(prism, face, pos, rot) + side * shift * edge + depth * palm_rot[:, 1]
+            _face_point(prism, face, pos, rot)
+            + side * shift * edge
+            + _face_depth(prism, face, pos, rot, palm_rot[:, 1], depth)
         )
         normals[finger] = -outward
 
