@@ -5,10 +5,11 @@
 ``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
 ``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
 ``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (hold the object
-with the contact forces of eqs. 9-12), ``release`` (straighten the four fingers at once; the
-thumb and the fingers' side joints J4 stay where they are), ``settle`` and ``roll`` (the palm
-expert's tilt each contact cycle, with the finger corrections). On PalmRoll-v0 it starts at
-``roll``.
+with the contact forces of eqs. 9-12 while the palm tilts fingertips-up so that the released
+object falls onto the drop spot), ``release`` (straighten the four fingers at once and
+swing the thumb's base THJ5 out of the way; the fingers' side joints J4 stay where they
+are), ``settle`` and ``roll`` (the palm expert's tilt each contact cycle, with the finger
+corrections). On PalmRoll-v0 it starts at ``roll``.
 
 What the release learned from rendered episodes (cube, 0.1 and 1 kg):
 
@@ -55,7 +56,15 @@ from controllers.grasp import GraspPlan, holding_torques, plan_grasp
 from controllers.hand_kinematics import HandKinematics
 from controllers.palm_policies import PalmExpert
 from controllers.vision_filter import CornerAverage, HeldCorners
-from palm_roll_env.constants import ARM_JOINTS, GRASP_DEPTH, HAND_JOINTS, HELD_GAIN
+from palm_roll_env.constants import (
+    ARM_JOINTS,
+    GRASP_DEPTH,
+    GRASP_DROP_SPOT,
+    GRASP_DROP_TILT,
+    GRASP_THUMB_RELEASE,
+    HAND_JOINTS,
+    HELD_GAIN,
+)
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
 
@@ -116,6 +125,8 @@ class ExpertPolicy:
         self.grip_force = grip_force
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
         self._memory: list[dict[str, Any] | None] = []
+        spot = getattr(base, "drop_spot", None)
+        self.drop_spot = tuple(GRASP_DROP_SPOT if spot is None else spot)
 
     # --- the SB3 contract ------------------------------------------------------------------
     def predict(
@@ -174,6 +185,7 @@ class ExpertPolicy:
             "push": None,
             "table": CornerAverage(),
             "held": HeldCorners(HELD_GAIN),
+            "held_hand": None,
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -227,6 +239,9 @@ class ExpertPolicy:
             if t >= PHASE_TIME["turn"]:
                 self._next(memory, "transport", target)
         elif phase == "transport":
+            goal = dict(start)
+            goal["mount_tilt"] = self._drop_tilt(memory)
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["transport"]))
             if t >= PHASE_TIME["transport"]:
                 self._next(memory, "release", target)
         elif phase == "release":
@@ -234,6 +249,7 @@ class ExpertPolicy:
             for j in HAND_JOINTS:
                 if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
                     goal[j] = 0.0
+            goal["THJ5"] = GRASP_THUMB_RELEASE
             target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
             if t >= PHASE_TIME["release"]:
                 self._next(memory, "settle", target)
@@ -265,6 +281,7 @@ class ExpertPolicy:
         corners = held.update(self.layout.vision(obs), palm_pos, palm_rot)
         pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
+        memory["held_hand"] = (palm_rot.T @ (corners - palm_pos).T).T, palm_rot.T @ (com - palm_pos)
         torques = holding_torques(
             self.kin,
             memory["plan"],
@@ -280,6 +297,22 @@ class ExpertPolicy:
         for j, tau in torques.items():
             out[j] = out[j] + tau / self._kp[j]
         return out
+
+    def _drop_tilt(self, memory: dict[str, Any]) -> float:
+        """Palm tilt (rad; negative raises the fingertips) at which the released object,
+        falling straight down, lands with its centre of mass above the drop spot.
+
+        The held object's lowest corner is ``gap`` above the palm and its centre of mass at
+        hand z ``z``; tilted by ``-a`` it falls ``gap`` along the palm normal and
+        ``gap * tan(a)`` toward the wrist, so ``tan(a) = (z - z_drop) / gap``, limited to
+        GRASP_DROP_TILT (never toward the fingertips).
+        """
+        if memory["held_hand"] is None:
+            return 0.0
+        corners, com = memory["held_hand"]
+        gap = max(float(np.min(corners[:, 1])), 1e-3)
+        shift = float(com[2]) - self.drop_spot[1]
+        return -min(max(math.atan2(shift, gap), 0.0), GRASP_DROP_TILT)
 
     def _roll(self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]) -> dict:
         palm = memory["palm"]

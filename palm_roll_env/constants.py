@@ -27,6 +27,9 @@ __all__ = [
     "FINGERS",
     "FINGERTIP_SITES",
     "GRASP_DEPTH",
+    "GRASP_DROP_SPOT",
+    "GRASP_DROP_TILT",
+    "GRASP_THUMB_RELEASE",
     "GRAVITY",
     "HAND_ACTUATORS",
     "HAND_HOME_POS",
@@ -179,3 +182,16 @@ OBJECT_JOINT: Final[str] = "object_free"
 GRASP_DEPTH: Final[float] = 0.025
 #: Weight of a new vision reading in the filter of the held object's corners (palm frame).
 HELD_GAIN: Final[float] = 0.1
+#: Default drop spot of the full expert: hand (x, z) of the point on the palm below the
+#: released object's centre of mass (GraspRoll-v0's ``drop_spot`` overrides it).
+GRASP_DROP_SPOT: Final[tuple[float, float]] = (0.0, 0.02)
+#: Largest palm tilt (rad, fingertips up) the full expert uses to bring the falling object
+#: onto the drop spot. The object is held over the knuckles and falls about 4 cm; 0.15 rad
+#: moves its landing about 6 mm toward the wrist. 5 seeds per cell, no noise, star/cube/
+#: trapezoid at 0.1 and 1 kg: 0.15 rad 24/30, 0.25 rad 23/30; at 0.3 rad the star slid off
+#: toward the wrist, at 0.6 rad the cube and the star slid or rolled off.
+GRASP_DROP_TILT: Final[float] = 0.15
+#: Thumb base THJ5 (rad) at the release: swung away from the palm so the upright thumb,
+#: holding the object's wrist-side face, no longer stops it (with the thumb left in place
+#: the object came to rest leaning on it over the knuckles).
+GRASP_THUMB_RELEASE: Final[float] = -1.0
