@@ -48,13 +48,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.finger_corrections import (
+    PUSH_ANGLE,
     correction_finger,
     deviation_about_y,
     overshoot_bend,
 )
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
 from controllers.hand_kinematics import HandKinematics
-from controllers.palm_policies import PalmExpert
+from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert
+from controllers.palm_tilt import energy_after_cycle
 from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import (
     ARM_JOINTS,
@@ -62,6 +64,7 @@ from palm_roll_env.constants import (
     GRASP_DROP_SPOT,
     GRASP_DROP_TILT,
     GRASP_THUMB_RELEASE,
+    GRAVITY,
     HAND_JOINTS,
     HELD_GAIN,
 )
@@ -90,6 +93,8 @@ LIFT_HEIGHT = 0.10
 #: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
 SETTLE_SPEED = 0.01
 SETTLE_TIME = 0.3
+#: Time (s) the object must rest on the target face before the finger corrections stop.
+SETTLED_TIME = 0.1
 
 
 def _smooth(s: float) -> float:
@@ -314,19 +319,62 @@ class ExpertPolicy:
         shift = float(com[2]) - self.drop_spot[1]
         return -min(max(math.atan2(shift, gap), 0.0), GRASP_DROP_TILT)
 
+    def _settled(self, memory: dict[str, Any], tracker: Any, target: int) -> bool:
+        """Whether the object has rested on the target face for SETTLED_TIME (vision only).
+
+        Rest is judged as the palm expert judges a stall: estimated speed below STALL_SPEED
+        raised by the vision noise's own speed. Once settled it stays so until the palm
+        expert logs another cycle (straightening the fingers may jostle the object a little).
+        """
+        cycles = len(memory["palm"]["log"])
+        if memory.get("settled_at") == cycles:
+            return True  # stays over until the palm expert starts another cycle
+        state = tracker.state
+        if state is None or tracker.base_face != target or state.resting_face != target:
+            memory["still"] = 0.0
+            return False
+        speed = float(np.linalg.norm(state.velocity))
+        if speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise:
+            memory["still"] = memory.get("still", 0.0) + self.palm.dt
+        else:
+            memory["still"] = 0.0
+        if memory["still"] >= SETTLED_TIME:
+            memory["settled_at"] = cycles
+            return True
+        return False
+
     def _roll(self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]) -> dict:
         palm = memory["palm"]
         theta = self.palm.tilt(palm, obs)
         target = dict(start)
         target["mount_tilt"] = theta
-        if self.corrections:
-            tracker = palm["tracker"]
+        tracker = palm["tracker"]
+        if self.corrections and self._settled(memory, tracker, palm["target"]):
+            # On the target face and still: the corrections are over. Bent or pushing fingers
+            # would keep touching the object (it would count as held, never as resting).
+            memory["bend"] = 0.0
+            memory["push"] = None
+        elif self.corrections:
             log = palm["log"]
             if log:
-                energy, event, _ = log[-1]
-                last = not event.first and event.landing_face == palm["target"]
-                e_plus = energy * (1.0 - self.palm.epsilons[event.landing_face])
-                memory["bend"] = max(memory["bend"], overshoot_bend(e_plus, last))
+                _, event, theta = log[-1]
+                face = event.landing_face
+                last = not event.first and not event.backward and face == palm["target"]
+                # Overshoot: eqs. 1-3 at the stopping tilt still carry the object over the
+                # next apex (E1 > 0). The bend answers the cycle under way: a restart or a new
+                # cycle straightens the fingers again (bent, they wall the object in).
+                carried = -math.inf
+                if last:
+                    prism = self.palm.prism
+                    carried = energy_after_cycle(
+                        max(event.energy, 0.0),
+                        prism.cycle_geometry(face),
+                        theta,
+                        self.palm.epsilons[face],
+                        prism.mass,
+                        GRAVITY,
+                    )
+                memory["bend"] = overshoot_bend(carried, last)
             for f in ("FF", "MF", "RF", "LF"):
                 target[f"{f}J3"] = start.get(f"{f}J3", 0.0) + memory["bend"]
             state = tracker.state
@@ -339,7 +387,7 @@ class ExpertPolicy:
                 choice = correction_finger(deviation_about_y(rot_in_hand), corners)
                 if choice is not None:
                     finger, _ = choice
-                    target[f"{finger}J3"] = target[f"{finger}J3"] + math.radians(30.0)
+                    target[f"{finger}J3"] = target[f"{finger}J3"] + PUSH_ANGLE
                     memory["push"] = finger
         return target
 

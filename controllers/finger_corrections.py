@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "BEND_ANGLE",
+    "PUSH_ANGLE",
     "correction_finger",
     "deviation_about_y",
     "overshoot_bend",
@@ -26,13 +27,23 @@ FloatArray = NDArray[np.float64]
 
 #: The bend of the four fingers against an overshoot (rad): the paper's 10 degrees.
 BEND_ANGLE = math.radians(10.0)
+#: How far (rad, J3) past its pose the correcting finger is bent to push against a deviation
+#: about the hand y-axis ("bend forward until it strikes the object", Section V); the position
+#: servo presses with the part of it the object stops. 30 deg shoved the 0.1 kg trapezoid off
+#: the side of the palm (GraspRoll, 18/20 and 16/20 with 5 mm noise; 20/20 and 19/20 at 15).
+PUSH_ANGLE = math.radians(15.0)
 #: Hand-frame x of the four fingers' knuckles (m): FF, MF, RF, LF.
 KNUCKLE_X = {"FF": 0.033, "MF": 0.011, "RF": -0.011, "LF": -0.033}
 
 
-def overshoot_bend(energy_after_landing: float, last_cycle: bool) -> float:
-    """The bend (rad) of the four fingers' J3 on the last cycle: 10 deg when ``E+ > 0``."""
-    return BEND_ANGLE if last_cycle and energy_after_landing > 0.0 else 0.0
+def overshoot_bend(energy_past_apex: float, last_cycle: bool) -> float:
+    """The bend (rad) of the four fingers' J3 on the last cycle: 10 deg on an overshoot.
+
+    The paper's overshoot test "E+ > 0" (Section V): ``energy_past_apex`` is the kinetic
+    energy the cycle would still carry over the next apex at the stopping tilt (``E1`` of
+    eqs. 1-3); positive, the palm alone cannot stop the object on the target face.
+    """
+    return BEND_ANGLE if last_cycle and energy_past_apex > 0.0 else 0.0
 
 
 def deviation_about_y(rot_in_hand: FloatArray) -> float:

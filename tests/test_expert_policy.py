@@ -97,3 +97,20 @@ def test_the_expert_picks_the_cube_off_the_table_and_rolls_it_to_the_target_face
     _, palm_rot = layout.palm_pose(obs["observation"])
     assert palm_rot[2, 1] > 0.9
     env.close()
+
+
+def test_the_corrections_stop_once_the_object_rests_on_the_target_face() -> None:
+    # With the corrections pushing on after the roll, a 0.1 kg cube resting on the target
+    # face kept touching bent fingers and never counted as at rest (4 of 20 seeds succeeded).
+    env = _make(mass=0.1, initial_face=0, target_face=2)
+    policy = ExpertPolicy(env)
+    obs, _ = env.reset(seed=0)
+    done = False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    assert info["is_success"], info
+    memory = policy._memory[0]
+    assert memory["bend"] == 0.0 and memory["push"] is None
+    env.close()
