@@ -67,6 +67,7 @@ from palm_roll_env.prism import PrismSpec
 __all__ = [
     "END_REASONS",
     "KWARG_COLUMNS",
+    "OUTCOMES",
     "OUTCOME_COLUMNS",
     "ROW_COLUMNS",
     "EpisodeError",
@@ -90,14 +91,9 @@ KWARG_COLUMNS: tuple[str, ...] = (
     "vision_noise_std",
     "com_offset",
 )
-#: The columns of a row, for a grid whose cells set no other env keyword.
-ROW_COLUMNS: tuple[str, ...] = (
-    "controller",
-    "env_id",
-    *KWARG_COLUMNS,
-    "faces",
-    "max_episode_steps",
-    "seed",
+#: The columns that are outcomes of an episode, in row order; the others identify it (cell and
+#: seed).
+OUTCOMES: tuple[str, ...] = (
     "success",
     "steps",
     "time_to_success",
@@ -108,21 +104,18 @@ ROW_COLUMNS: tuple[str, ...] = (
     "sim_unstable",
     "wall_seconds",
 )
-END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated")
-#: The columns that are outcomes of an episode; the others identify it (cell and seed).
-OUTCOME_COLUMNS: frozenset[str] = frozenset(
-    {
-        "success",
-        "steps",
-        "time_to_success",
-        "final_face",
-        "faces_rolled",
-        "overshoot",
-        "end_reason",
-        "sim_unstable",
-        "wall_seconds",
-    }
+OUTCOME_COLUMNS: frozenset[str] = frozenset(OUTCOMES)
+#: The columns of a row, for a grid whose cells set no other env keyword.
+ROW_COLUMNS: tuple[str, ...] = (
+    "controller",
+    "env_id",
+    *KWARG_COLUMNS,
+    "faces",
+    "max_episode_steps",
+    "seed",
+    *OUTCOMES,
 )
+END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated")
 #: Workers keep at most this many environments (the most recently used cells).
 ENV_CACHE_SIZE = 4
 
