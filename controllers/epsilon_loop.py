@@ -45,7 +45,7 @@ __all__ = [
 ]
 
 #: Changes whenever the procedure changes, so that stale cache entries are not used.
-LOOP_CALIBRATION_VERSION = "closed-loop/10"
+LOOP_CALIBRATION_VERSION = "closed-loop/11"
 
 
 @dataclass(frozen=True)
@@ -88,8 +88,8 @@ def _samples_from_log(prism: PrismSpec, log: list[Any]) -> list[tuple[int, float
     out = []
     for (energy0, event, theta), (energy1, successor, _) in itertools.pairwise(log):
         del energy0, energy1
-        if event.first or successor.first:
-            continue
+        if event.first or successor.first or event.backward or successor.backward:
+            continue  # eqs. 1-3 between two forward apexes only
         face = event.landing_face
         if successor.landing_face != (face + 1) % prism.n_faces:
             continue
