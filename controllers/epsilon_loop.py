@@ -13,9 +13,15 @@ makes eqs. 1-3 predict the expert's next apex:
 2. For every intermediate cycle landing on face f with tilt theta, whose successor started too
    (the object passed the next apex), solve eqs. 1-3 for epsilon with the estimated energies at
    the two apexes: ``eps = (E1 + m g d1 (1 - sin(phi1 + theta))) / (E0 + m g d0 (1 - sin(phi0 -
-   theta)))``.
-3. Take the median per face of the samples of all rounds so far (faces without a sample keep
-   their value) and repeat.
+   theta)))``. A cycle after which the object stopped short on f (the expert tipped it again
+   from there) did not reach the next apex: E1 < 0, so its epsilon lies below the value with
+   E1 = 0, and that bound is its sample. Leaving such cycles out keeps only the landings that
+   happened to keep the most energy: for the 0.1 kg cube (samples from 0.1 to 0.7) the median
+   of the passed cycles alone planned intermediate tilts that stopped short on every face.
+3. Take the median per face of the samples of all rounds so far, pooled over the faces with
+   the same cycle geometry (:func:`alike_faces`; faces without a sample keep their value), and
+   repeat. Each episode of the calibration has its own seed (round and
+   starting face), so that a symmetric prism's starting faces are not one episode repeated.
 
 It uses only what the expert sees (observations and the prior): no simulator state. The
 result is cached per object and setting.
@@ -25,7 +31,7 @@ from __future__ import annotations
 
 import itertools
 import os
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,12 +46,15 @@ from palm_roll_env.prism import PrismSpec
 __all__ = [
     "LOOP_CALIBRATION_VERSION",
     "LoopCalibration",
+    "alike_faces",
     "calibrate_epsilon_in_loop",
     "default_cache",
 ]
 
 #: Changes whenever the procedure changes, so that stale cache entries are not used.
-LOOP_CALIBRATION_VERSION = "closed-loop/11"
+LOOP_CALIBRATION_VERSION = "closed-loop/13"
+#: Cycle geometries equal to this many decimals (m, rad) count as the same landing.
+GEOMETRY_DECIMALS = 9
 
 
 @dataclass(frozen=True)
@@ -84,22 +93,43 @@ def _key(prism: PrismSpec, env_kwargs: dict[str, Any], iterations: int) -> str:
 
 
 def _samples_from_log(prism: PrismSpec, log: list[Any]) -> list[tuple[int, float]]:
-    """(face, epsilon) of every intermediate cycle whose successor started too."""
+    """(face, epsilon) of every intermediate cycle: passed (its successor started at the next
+    apex) or stopped short (the successor is a restart from the same face; E1 = 0 bound)."""
     out = []
     for (energy0, event, theta), (energy1, successor, _) in itertools.pairwise(log):
         del energy0, energy1
-        if event.first or successor.first or event.backward or successor.backward:
-            continue  # eqs. 1-3 between two forward apexes only
+        if event.first or event.backward or successor.backward:
+            continue  # eqs. 1-3 of a forward cycle that landed
         face = event.landing_face
-        if successor.landing_face != (face + 1) % prism.n_faces:
+        if successor.first:
+            if successor.landing_face != face:
+                continue
+            carried = 0.0  # stopped short of the next apex: E1 < 0
+        elif successor.landing_face == (face + 1) % prism.n_faces:
+            carried = max(successor.energy, 0.0)
+        else:
             continue
         g = prism.cycle_geometry(face)
         gain = drop_energy_gain(g.d0, g.phi0, theta, prism.mass, GRAVITY)
         cost = lift_energy_cost(g.d1, g.phi1, theta, prism.mass, GRAVITY)
         denominator = max(event.energy, 0.0) + gain
         if denominator > 0:
-            out.append((face, (max(successor.energy, 0.0) + cost) / denominator))
+            out.append((face, (carried + cost) / denominator))
     return out
+
+
+def alike_faces(prism: PrismSpec) -> list[list[int]]:
+    """For each landing face, the faces with the same cycle geometry (itself included).
+
+    Their landings are the same impact (eq. 2's epsilon depends only on the landing edge, the
+    centre of mass and the inertia), so they pool their samples: the four faces of a cube
+    share one epsilon instead of four medians of a few samples each.
+    """
+    shapes = [
+        tuple(round(v, GEOMETRY_DECIMALS) for v in astuple(prism.cycle_geometry(f)))
+        for f in range(prism.n_faces)
+    ]
+    return [[j for j, other in enumerate(shapes) if other == shape] for shape in shapes]
 
 
 def calibrate_epsilon_in_loop(
@@ -137,7 +167,8 @@ def calibrate_epsilon_in_loop(
     epsilons = np.array(calibrate_epsilon(prism, cache=cache).per_face, dtype=float)
     n = prism.n_faces
     samples: list[list[float]] = [[] for _ in range(n)]
-    for _ in range(iterations):
+    alike = alike_faces(prism)
+    for round_ in range(iterations):
         for start in range(n):
             env = gym.make(
                 "PalmRoll-v0",
@@ -147,8 +178,8 @@ def calibrate_epsilon_in_loop(
                 **env_kwargs,
             )
             policy = PalmExpert(env, epsilon="calibrated", epsilon_value=epsilons)
-            for seed in range(seeds):
-                obs, _ = env.reset(seed=seed)
+            for k in range(seeds):
+                obs, _ = env.reset(seed=(round_ * n + start) * seeds + k)
                 policy.reset()
                 done = False
                 while not done:
@@ -159,8 +190,9 @@ def calibrate_epsilon_in_loop(
                     samples[face].append(value)
             env.close()
         for face in range(n):
-            if samples[face]:
-                epsilons[face] = float(np.clip(np.median(samples[face]), 0.0, 1.0))
+            pooled = [v for other in alike[face] for v in samples[other]]
+            if pooled:
+                epsilons[face] = float(np.clip(np.median(pooled), 0.0, 1.0))
     for k, value in zip(face_keys, epsilons, strict=True):
         cache.put(k, float(value))
     return LoopCalibration(
