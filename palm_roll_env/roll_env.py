@@ -322,6 +322,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             else None
         )
         self._pose_estimator = PoseEstimator(self.sensor.model_points)
+        #: The palm's quaternion, written by mju_mat2Quat every observation (copied into it).
+        self._palm_quat = np.zeros(4)
+        #: The obs dict _get_obs made last and its achieved goal as floats.
+        self._achieved_of: dict[str, NDArray[np.float64]] | None = None
+        self._achieved = (1.0, 0.0)
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
         #: MuJoCo's (angular, linear) object velocity, written by mj_objectVelocity.
@@ -556,12 +561,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
         palm, _, obj, obj_pos = sim._frame_floats()
-        vision = self.sensor._measure_flat(obj, obj_pos, self.np_random)
-        palm_quat = np.empty(4)
+        sensor = self.sensor
+        # The generator is read only for a noisy measurement; a noiseless one comes as floats
+        # too, which the fit reads instead of the array.
+        vision, values = sensor._measure_values(
+            obj, obj_pos, self.np_random if sensor.noise_std else None
+        )
+        palm_quat = self._palm_quat  # concatenate copies it into the observation
         mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
-        _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator._rotation_of_flat(vision)
+        r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision, values)
         _, p01, p02, _, p11, p12, _, p21, p22 = palm
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views
@@ -574,13 +584,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         observation = np.concatenate(
             (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
         )
+        achieved = (math.cos(angle), math.sin(angle))
         # The desired goal is the env's own array: the obs dicts the env keeps are never
         # handed out (step and reset return copies).
-        return {
+        obs = {
             "observation": observation,
-            "achieved_goal": np.array([math.cos(angle), math.sin(angle)]),
+            "achieved_goal": np.array(achieved),
             "desired_goal": self._desired_goal,
         }
+        # The achieved goal as floats, for the reward terms of the info of this obs.
+        self._achieved_of, self._achieved = obs, achieved
+        return obs
 
     @staticmethod
     def _copy_obs(obs: dict[str, NDArray[np.float64]]) -> dict[str, NDArray[np.float64]]:
@@ -635,7 +649,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> dict[str, Any]:
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
-        palm, _, obj, _ = sim._frame_floats()
+        palm, _, obj, obj_pos = sim._frame_floats()
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self._object_xmat)
         raw = self._velocity
@@ -663,9 +677,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
         pos = sim._object_pos.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
-        # finite arrays as they are, so testing a sum is enough.
+        # finite arrays as they are, so testing a sum is enough (obj_pos: pos, as floats).
         if unstable or not (
-            math.isfinite(energy) and math.isfinite(sum(pos.tolist()) + sum(quat.tolist()))
+            math.isfinite(energy) and math.isfinite(sum(obj_pos) + sum(quat.tolist()))
         ):
             pos, quat, velocity = np.nan_to_num(pos), np.nan_to_num(quat), np.nan_to_num(velocity)
         info: dict[str, Any] = {
@@ -688,7 +702,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             # reward_terms of this one goal pair in floats: the same operations in the same
             # order as the array version, hence the same numbers (np.arctan2, not math.atan2,
             # which may round differently), so that compute_reward reproduces the reward.
-            a0, a1 = obs["achieved_goal"].tolist()
+            a0, a1 = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
             d0, d1 = self._desired
             distance = abs(float(_arctan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1)))
             info["reward_distance"] = -DISTANCE_WEIGHT * distance / math.pi
@@ -740,7 +754,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
         Checked once per env step, after all of its physics steps.
         """
-        count = self._divergence_count()
+        numbers = self._warning_number.tolist()  # _divergence_count, inline
+        i, j, k = _DIVERGENCE_INDEX
+        count = numbers[i] + numbers[j] + numbers[k]
         diverged = count > self._warnings_seen
         self._warnings_seen = count
         # x . 0 is NaN exactly when some x is NaN or infinite.

@@ -318,28 +318,28 @@ class HandSim:
             return found
         hand: list[int] = []
         table = floor = False
-        contact = None
-        if self.data.ncon:
-            contact = self.data.contact
-            mine = self._object_geom_set
-            hand_geoms, table_geoms = self._hand_geom_set, self._table_geom_set
-            for i, (g1, g2) in enumerate(contact.geom.tolist()):
-                if g1 in mine:
-                    if g2 in mine:
-                        continue
-                    other = g2
-                elif g2 in mine:
-                    other = g1
-                else:
+        # The contact list has ncon rows (none: an empty scan; asking for ncon first would
+        # cost one more call into the bindings).
+        contact = self.data.contact
+        mine = self._object_geom_set
+        hand_geoms, table_geoms = self._hand_geom_set, self._table_geom_set
+        for i, (g1, g2) in enumerate(contact.geom.tolist()):
+            if g1 in mine:
+                if g2 in mine:
                     continue
-                if other in hand_geoms:
-                    hand.append(i)
-                elif other in table_geoms:
-                    table = True
-                elif other in self._floor_geom_set:
-                    floor = True
+                other = g2
+            elif g2 in mine:
+                other = g1
+            else:
+                continue
+            if other in hand_geoms:
+                hand.append(i)
+            elif other in table_geoms:
+                table = True
+            elif other in self._floor_geom_set:
+                floor = True
         held = False
-        if hand and contact is not None:
+        if hand:
             # Height of each hand contact above the palm plane: (p - palm) . n_palm.
             palm, (x, y, z), _, _ = self._frame_floats()
             n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the rotation's second column

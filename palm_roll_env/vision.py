@@ -150,12 +150,19 @@ def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
     return x / norm, y / norm, z / norm, w / norm
 
 
-#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation): two byte
-#: strings and the rotation's 9 entries (an immutable tuple; callers get arrays made from it).
-#: The environment fits the vision block of every observation and a controller fed that
-#: observation fits the same block again; this one-entry memo of a pure function gives the
-#: second caller the first's rotation instead of a second fit.
-_last_fit: tuple[bytes, bytes, tuple[float, ...]] | None = None
+#: A closed-form fit kept in the memo: the estimator that made it and its frame.
+_Frame = tuple["PoseEstimator", tuple[float, ...]]
+#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation, frame):
+#: two byte strings; the rotation's 9 entries (an immutable tuple; callers get arrays made from
+#: it) or None; for the closed-form fit the estimator that made it with the images
+#: ``R e1, R e2, R n`` of its plane's basis (9 floats), or None. The environment fits the
+#: vision block of every observation and a controller fed that observation fits the same block
+#: again; this one-entry memo of a pure function gives the second caller the first's rotation
+#: instead of a second fit. The environment itself needs one column of the rotation, so it
+#: leaves the rotation None and the frame in the memo; whoever asks for the whole rotation
+#: composes it from the frame (the same expressions on the same basis, the same numbers) and
+#: puts it in the memo.
+_last_fit: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None] | None = None
 #: The estimator :func:`estimate_pose` made last (it is called with the same model points).
 _last_estimator: PoseEstimator | None = None
 #: Centred model points whose smallest singular value is below this share of the largest are
@@ -216,7 +223,7 @@ class PoseEstimator:
         key = observed.tobytes() if shape == self._shape or shape == self._flat_shape else None
         last = _last_fit
         if key is not None and last is not None and last[1] == key and last[0] == self._key:
-            return last[2]
+            return self._remembered(last)
         rot: tuple[float, ...] | None = None
         if self._plane is not None and key is not None:
             rot = self._planar_rotation(
@@ -228,7 +235,22 @@ class PoseEstimator:
             matrix = self._rotation(self._p_rows, q, q_mean)
             rot = None if matrix is None else tuple(matrix.ravel().tolist())
         if rot is not None and key is not None and observed.dtype == np.float64:
-            _last_fit = (self._key, key, rot)
+            _last_fit = (self._key, key, rot, None)
+        return rot
+
+    @staticmethod
+    def _remembered(
+        last: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None],
+    ) -> tuple[float, ...]:
+        """The rotation of the memo entry ``last``; composed from the frame by the estimator
+        that fitted it (on its own basis), and remembered, when only the frame was kept."""
+        global _last_fit
+        rot = last[2]
+        if rot is None:
+            kept = last[3]
+            assert kept is not None
+            rot = kept[0]._compose(kept[1])
+            _last_fit = (last[0], last[1], rot, kept)
         return rot
 
     def _rotation_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, ...]:
@@ -239,13 +261,51 @@ class PoseEstimator:
         key = flat.tobytes()
         last = _last_fit
         if last is not None and last[1] == key and last[0] == self._key:
-            return last[2]
+            return self._remembered(last)
         if self._plane is not None:
-            rot = self._planar_rotation(flat.tolist(), None)
-            if rot is not None:
-                _last_fit = (self._key, key, rot)
+            frame = self._planar_frame(flat.tolist(), None)
+            if frame is not None:
+                rot = self._compose(frame)
+                _last_fit = (self._key, key, rot, (self, frame))
                 return rot
         return self.rotation_floats(flat.reshape(self._shape))
+
+    def _second_column_of_flat(
+        self, flat: NDArray[np.float64], values: list[float] | None = None
+    ) -> tuple[float, float, float]:
+        """Column 1 of :meth:`_rotation_of_flat` (entries 1, 4, 7 of its 9): the same numbers.
+
+        ``values``: ``flat`` as a list of floats, if the caller has it. The closed-form fit
+        works out this column only and remembers its frame, from which a later caller of the
+        same points gets the whole rotation; other fits go through :meth:`_rotation_of_flat`.
+        """
+        global _last_fit
+        key = flat.tobytes()
+        last = _last_fit
+        estimator: PoseEstimator = self
+        frame: tuple[float, ...] | None = None
+        if last is not None and last[1] == key and last[0] == self._key:
+            kept = last[3]
+            if kept is None:
+                _, r01, _, _, r11, _, _, r21, _ = self._remembered(last)
+                return r01, r11, r21
+            estimator, frame = kept
+        elif self._plane is not None:
+            frame = self._planar_frame(flat.tolist() if values is None else values, None)
+            if frame is not None:
+                _last_fit = (self._key, key, None, (self, frame))
+        if frame is None:
+            _, r01, _, _, r11, _, _, r21, _ = self._rotation_of_flat(flat)
+            return r01, r11, r21
+        plane = estimator._plane
+        assert plane is not None
+        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
+        _, (_, e11, _), (_, e21, _), (_, n1, _) = plane
+        return (
+            u0 * e11 + v0 * e21 + w0 * n1,
+            u1 * e11 + v1 * e21 + w1 * n1,
+            u2 * e11 + v2 * e21 + w2 * n1,
+        )
 
     def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
         """The fitted rotation's 9 entries, row by row, as floats (what :meth:`rotation` holds)."""
@@ -301,9 +361,17 @@ class PoseEstimator:
         ``values``: the observed points' coordinates, flat (x0, y0, z0, x1, ...). None when the
         points are not finite or the observed ones are close to collinear.
         """
+        frame = self._planar_frame(values, mean)
+        return None if frame is None else self._compose(frame)
+
+    def _planar_frame(
+        self, values: list[float], mean: tuple[float, float, float] | None
+    ) -> tuple[float, ...] | None:
+        """The closed-form fit's images ``R e1, R e2, R n`` of the plane's basis (9 floats, by
+        vector); None as :meth:`_planar_rotation`. :meth:`_compose` makes the rotation."""
         plane = self._plane
         assert plane is not None
-        coords, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
+        coords = plane[0]
         if mean is None:
             x = y = z = 0.0
             it = iter(values)
@@ -345,6 +413,15 @@ class PoseEstimator:
         u0, u1, u2 = c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd
         v0, v1, v2 = d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd
         w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+        return u0, u1, u2, v0, v1, v2, w0, w1, w2
+
+    def _compose(self, frame: tuple[float, ...]) -> tuple[float, ...]:
+        """The rotation's 9 entries, row by row, from the frame of :meth:`_planar_frame`:
+        ``R = [R e1, R e2, R n] [e1, e2, n]^T``."""
+        plane = self._plane
+        assert plane is not None
+        _, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
+        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
         return (
             u0 * e10 + v0 * e20 + w0 * n0,
             u0 * e11 + v0 * e21 + w0 * n1,
@@ -477,6 +554,14 @@ class VisionSensor:
     ) -> NDArray[np.float64]:
         """:meth:`measure` flat, (3 count,), from the rotation's 9 entries row by row and the
         position as floats: the same numbers and the same draws from ``rng``."""
+        return self._measure_values(rot, pos, rng)[0]
+
+    def _measure_values(
+        self, rot: list[float], pos: list[float], rng: np.random.Generator | None
+    ) -> tuple[NDArray[np.float64], list[float] | None]:
+        """:meth:`_measure_flat`, and the measurement as a list of floats when there is no
+        noise (None otherwise): ``rng`` is read only when there is noise, and may be None
+        then."""
         points = self.model_points
         if points is not self._rows_of:  # model_points reassigned: its rows afresh
             self._rows, self._rows_of = tuple(map(tuple, points.tolist())), points
@@ -492,6 +577,7 @@ class VisionSensor:
             )
         flat = np.array(exact)
         if self._noise_std == 0.0:
-            return flat
+            return flat, exact
+        assert rng is not None, "a noisy measurement needs its random generator"
         flat += rng.normal(0.0, self._noise_std, size=(len(self._rows), 3)).ravel()
-        return flat
+        return flat, None

@@ -175,3 +175,28 @@ def test_the_sensor_tracks_the_spread_corners() -> None:
     sensor = VisionSensor(CUBE_CORNERS, 6, 0.0)
     np.testing.assert_array_equal(sensor.indices, spread_corners(CUBE_CORNERS, 6))
     np.testing.assert_array_equal(sensor.model_points, CUBE_CORNERS[sensor.indices])
+
+
+@pytest.mark.parametrize("k", [3, 4])
+def test_the_column_the_env_fits_and_the_rotation_a_controller_gets_are_the_full_fits(
+    k: int,
+) -> None:
+    # The env fits only the rotation's second column of a vision block and leaves the frame in
+    # the memo; a controller fitting the same block gets the whole rotation composed from it.
+    # Both must be the very numbers of a full fit of those points.
+    from palm_roll_env import vision
+    from palm_roll_env.vision import PoseEstimator
+
+    rng = np.random.default_rng(k)
+    model = CUBE_CORNERS[spread_corners(CUBE_CORNERS, k)]
+    env_fit, controller_fit = PoseEstimator(model), PoseEstimator(model)
+    for _ in range(50):
+        pos, rot = random_pose(rng)
+        flat = (model @ rot.T + pos + rng.normal(0.0, 1e-3, size=model.shape)).ravel()
+        vision._last_fit = None
+        full = PoseEstimator(model)._rotation_of_flat(flat)
+        vision._last_fit = None
+        column = env_fit._second_column_of_flat(flat, flat.tolist())
+        assert column == (full[1], full[4], full[7])
+        assert controller_fit.rotation_floats(flat.reshape(model.shape)) == full
+        assert env_fit._second_column_of_flat(flat) == column
