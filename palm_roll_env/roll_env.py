@@ -40,6 +40,8 @@ __all__ = [
     "AT_REST_TIME",
     "GOAL_TOLERANCE",
     "RollEnv",
+    "prior_prism",
+    "simulated_object",
 ]
 
 #: The object counts as at rest below this centre-of-mass speed (m/s) ...
@@ -93,6 +95,45 @@ def _finite(name: str, value: Any, minimum: float = 0.0, strict: bool = False) -
         bound = f"> {minimum}" if strict else f">= {minimum}"
         raise ValueError(f"{name}={value!r} is not allowed; give a finite number {bound}")
     return number
+
+
+def simulated_object(
+    prism: str | PrismSpec,
+    mass: float | None = None,
+    friction: float | None = None,
+    com_offset: Sequence[float] | None = None,
+) -> PrismSpec:
+    """The object an env of these arguments simulates (before any randomisation).
+
+    Its ``prior`` (without ``prior_mass``) is this prism too, so that a controller's per-prism
+    preparation can be done without building the env.
+
+    Raises:
+        ValueError: an argument is not allowed (the env's own messages).
+    """
+    base = RollEnv._resolve_prism(prism)
+    changes: dict[str, Any] = {}
+    if mass is not None:
+        changes["mass"] = _finite("mass", mass, strict=True)
+    if friction is not None:
+        changes["friction"] = _finite("friction", friction, strict=True)
+    if com_offset is not None:
+        try:
+            changes["com_offset"] = tuple(float(v) for v in com_offset)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"com_offset={com_offset!r} is not allowed; give three numbers (m) or None"
+            ) from None
+    try:
+        return base.with_changes(**changes) if changes else base
+    except ValueError as error:
+        raise ValueError(f"invalid object arguments: {error}") from None
+
+
+def prior_prism(simulated: PrismSpec, prior_mass: float | None = None) -> PrismSpec:
+    """The prism of an env's ``prior`` when it simulates ``simulated`` (``prior_mass``: the mass
+    the prior claims, None for the true one)."""
+    return simulated if prior_mass is None else simulated.with_changes(mass=prior_mass)
 
 
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
@@ -154,23 +195,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             camera=camera,
             perturbation=perturbation,
         )
-        base = self._resolve_prism(prism)
-        changes: dict[str, Any] = {}
-        if mass is not None:
-            changes["mass"] = _finite("mass", mass, strict=True)
-        if friction is not None:
-            changes["friction"] = _finite("friction", friction, strict=True)
-        if com_offset is not None:
-            try:
-                changes["com_offset"] = tuple(float(v) for v in com_offset)
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"com_offset={com_offset!r} is not allowed; give three numbers (m) or None"
-                ) from None
-        try:
-            self._base_prism = base.with_changes(**changes) if changes else base
-        except ValueError as error:
-            raise ValueError(f"invalid object arguments: {error}") from None
+        self._base_prism = simulated_object(prism, mass, friction, com_offset)
+        base = self._base_prism
         n = self._base_prism.n_faces
         for name, face in (("initial_face", initial_face), ("target_face", target_face)):
             if isinstance(face, bool) or not isinstance(face, (int, np.integer)):
@@ -359,9 +385,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     @property
     def prior(self) -> ObjectPrior:
         """The object model a controller may assume known (the paper's assumption 2)."""
-        prism = self._prism
-        if self._prior_mass is not None:
-            prism = prism.with_changes(mass=self._prior_mass)
+        prism = prior_prism(self._prism, self._prior_mass)
         return ObjectPrior(prism=prism, tracked_corners=self.sensor.model_points.copy())
 
     @property
