@@ -61,7 +61,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import Cell, Grid, make_controller
+from benchmarks.grid import Cell, Grid, make_controller, prepare_controllers
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
@@ -118,6 +118,8 @@ ROW_COLUMNS: tuple[str, ...] = (
 END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated")
 #: Workers keep at most this many environments (the most recently used cells).
 ENV_CACHE_SIZE = 4
+#: A pool work item holds at most the tasks left over this many times the workers.
+BATCH_SHARE = 2
 
 
 class EpisodeError(RuntimeError):
@@ -340,7 +342,7 @@ def csv_cell(value: Any) -> Any:
 
 
 def _iter_rows(
-    tasks: list[tuple[Cell, int]], workers: int, start_method: str | None, seeds: int
+    tasks: list[tuple[Cell, int]], workers: int, start_method: str | None
 ) -> Iterator[dict[str, Any]]:
     if workers == 1:
         try:
@@ -351,10 +353,37 @@ def _iter_rows(
         return
     method = start_method or ("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
     context = multiprocessing.get_context(method)
-    # Cell-major order keeps a worker on one cell for a while, so its cached env is reused.
-    chunk = max(1, min(seeds, len(tasks) // (4 * workers) or 1))
+    if context.get_start_method() == "fork":
+        # Calibrations and the like once, here: the workers forked below inherit them.
+        prepare_controllers(cell for cell, _ in tasks)
     with context.Pool(workers) as pool:
-        yield from pool.imap_unordered(_cached_episode, tasks, chunksize=chunk)
+        for rows in pool.imap_unordered(_cached_batch, _batches(tasks, workers)):
+            yield from rows
+
+
+def _batches(tasks: Sequence[tuple[Cell, int]], workers: int) -> list[list[tuple[Cell, int]]]:
+    """``tasks`` (cell-major) cut into the pool's work items, in order.
+
+    A batch never spans two cells, so a worker runs it on one cached env, and its size is
+    the tasks left over :data:`BATCH_SHARE` x ``workers``, rounded up (guided scheduling):
+    large batches first, single episodes at the end, so that the workers finish together
+    instead of one running a last large chunk while the others idle.
+    """
+    out: list[list[tuple[Cell, int]]] = []
+    start, total = 0, len(tasks)
+    while start < total:
+        size = -(-(total - start) // (BATCH_SHARE * workers))
+        cell = tasks[start][0]
+        stop = start + 1
+        while stop < total and stop - start < size and tasks[stop][0] == cell:
+            stop += 1
+        out.append(list(tasks[start:stop]))
+        start = stop
+    return out
+
+
+def _cached_batch(batch: list[tuple[Cell, int]]) -> list[dict[str, Any]]:
+    return [_cached_episode(task) for task in batch]
 
 
 # --- results files ----------------------------------------------------------------------------
@@ -612,7 +641,7 @@ def run_grid(
                 out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
             _sync(handle)
             _sync_dir(csv_file)
-        for row in _iter_rows(tasks, workers, start_method, len(grid.seeds)) if tasks else ():
+        for row in _iter_rows(tasks, workers, start_method) if tasks else ():
             rows.append(row)
             if out_json is not None:
                 out_json.write(_dumps(row) + "\n")

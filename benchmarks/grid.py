@@ -30,6 +30,7 @@ import numpy as np
 
 from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.roll_env import prior_prism, simulated_object
 
 __all__ = [
     "COMPARISON_CONTROLLERS",
@@ -51,6 +52,7 @@ __all__ = [
     "controller_names",
     "make_controller",
     "palm_grid",
+    "prepare_controllers",
     "preset_grid",
     "product_grid",
     "register_controller",
@@ -91,11 +93,15 @@ class ControllerSpec:
         description: One line for ``--help`` and reports.
         check: Raises :class:`ControllerUnavailableError` when the controller cannot be built
             in this installation; None when it always can.
+        prepare: ``prepare(cell)`` does, in this process, the work the controller caches per
+            process for ``cell`` (a calibration, say), so that evaluation workers forked
+            afterwards inherit it instead of each doing it again; None when there is none.
     """
 
     factory: PolicyFactory
     description: str
     check: Callable[[], None] | None = None
+    prepare: Callable[[Cell], None] | None = None
 
 
 def _calibration_function() -> Callable[[PrismSpec], Any]:
@@ -122,6 +128,32 @@ def calibrated_epsilon(prism: PrismSpec) -> tuple[float, ...]:
         ControllerUnavailableError: if the calibration module is not available.
     """
     return tuple(_calibration_function()(prism).per_face)
+
+
+def _prepare_calibrated(cell: Cell) -> None:
+    """The calibration :func:`_expert_calibrated` asks for in ``cell``'s env, done here.
+
+    Skipped for a randomised cell (each episode's prior is the object drawn at its reset) and
+    for arguments the env refuses (the episode reports those).
+    """
+    kwargs = cell.kwargs
+    if kwargs.get("randomize") is not None:
+        return
+    try:
+        simulated = simulated_object(
+            cell.prism_spec(), kwargs.get("mass"), kwargs.get("friction"), kwargs.get("com_offset")
+        )
+        calibrated_epsilon(prior_prism(simulated, kwargs.get("prior_mass")))
+    except ValueError:  # bad arguments, or ControllerUnavailableError: the episodes say so
+        return
+
+
+def prepare_controllers(cells: Iterable[Cell]) -> None:
+    """Run the ``prepare`` of each distinct cell's controller (see :class:`ControllerSpec`)."""
+    for cell in dict.fromkeys(cells):
+        prepare = _spec(cell.controller).prepare
+        if prepare is not None:
+            prepare(cell)
 
 
 def _expert(epsilon: str) -> PolicyFactory:
@@ -165,6 +197,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         _expert_calibrated,
         "PalmExpert, epsilon calibrated in its own closed loop (the default)",
         _check_calibration,
+        _prepare_calibrated,
     ),
     "expert-impact": ControllerSpec(
         _expert("impact"), "PalmExpert, rigid-impact epsilon (1/16 for a cube)"
@@ -187,13 +220,14 @@ def register_controller(
     check: Callable[[], None] | None = None,
     *,
     replace: bool = False,
+    prepare: Callable[[Cell], None] | None = None,
 ) -> None:
     """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"controller name must be a non-empty string, got {name!r}")
     if name in CONTROLLERS and not replace:
         raise ValueError(f"controller {name!r} is already registered (pass replace=True)")
-    CONTROLLERS[name] = ControllerSpec(factory, description, check)
+    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare)
 
 
 def controller_names() -> tuple[str, ...]:

@@ -242,3 +242,61 @@ def test_product_grid_gives_every_cell_the_extra_env_keywords() -> None:
 def test_product_grid_refuses_extra_env_keywords_its_axes_set() -> None:
     with pytest.raises(ValueError, match="mass"):
         product_grid(["expert"], env_kwargs={"mass": 1.0})
+
+
+@pytest.mark.parametrize(
+    ("cells", "seeds", "workers"), [(1, 1, 2), (2, 24, 2), (5, 7, 3), (3, 40, 4)]
+)
+def test_the_pool_batches_cover_the_tasks_in_order_one_cell_each_ending_in_single_episodes(
+    cells: int, seeds: int, workers: int
+) -> None:
+    from benchmarks.evaluate import _batches
+
+    masses = [0.1 * (i + 1) for i in range(cells)]
+    grid = product_grid(["naive"], faces=[1], masses=masses, seeds=seeds)
+    tasks = grid.episodes()
+    batches = _batches(tasks, workers)
+    assert [task for batch in batches for task in batch] == tasks
+    assert all(len({cell for cell, _ in batch}) == 1 for batch in batches)
+    # Guided: no batch holds more than the tasks left over 2 x workers (rounded up), so the
+    # last ones are single episodes and the workers finish within about one episode.
+    left = len(tasks)
+    for batch in batches:
+        assert 1 <= len(batch) <= -(-left // (2 * workers))
+        left -= len(batch)
+    assert len(batches[-1]) == 1
+
+
+def test_controllers_are_prepared_once_per_distinct_cell(monkeypatch: pytest.MonkeyPatch) -> None:
+    from benchmarks.grid import prepare_controllers
+
+    seen: list[Cell] = []
+    monkeypatch.setitem(CONTROLLERS, "recorder", CONTROLLERS["naive"])
+    register_controller("recorder", CONTROLLERS["naive"].factory, replace=True, prepare=seen.append)
+    grid = product_grid(["recorder", "naive"], faces=[1, 2], seeds=3)
+    prepare_controllers(cell for cell, _ in grid.episodes())
+    assert seen == [cell for cell in grid.cells if cell.controller == "recorder"]
+
+
+def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import benchmarks.grid as grid_module
+    from benchmarks.evaluate import make_env
+
+    asked: list[Any] = []
+    monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
+    cells = [
+        Cell.make("expert", prism="cube", target_face=1),
+        Cell.make("expert", prism="cube", mass=0.3, friction=0.9, target_face=1),
+        Cell.make("expert", prism="trapezoid", com_offset=(0.0, 0.002, 0.0), prior_mass=0.2),
+        Cell.make("expert", prism="cube", randomize={"mass": (0.1, 0.2)}),
+        Cell.make("expert", prism="cube", mass=-1.0),
+    ]
+    grid_module.prepare_controllers(cells)
+    expected = []
+    for cell in cells[:3]:
+        env = make_env(cell)
+        expected.append(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
+        env.close()
+    assert asked == expected  # not the randomised cell, nor the one the env refuses
