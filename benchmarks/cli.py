@@ -142,7 +142,10 @@ def _build_parser() -> _Parser:
         "--expert-episodes", type=count, metavar="N", help="episodes of predict timing (3)"
     )
     perf.add_argument("--force-calls", type=count, metavar="N", help="force solves timed (200)")
-    perf.add_argument("--grid-seeds", type=count, metavar="N", help="seeds per grid cell (8)")
+    perf.add_argument("--grid-seeds", type=count, metavar="N", help="seeds per grid cell (48)")
+    perf.add_argument(
+        "--grid-rounds", type=count, metavar="N", help="grid runs per worker count (2)"
+    )
     perf.add_argument(
         "--sections",
         nargs="+",
@@ -270,6 +273,7 @@ def _perf(args: argparse.Namespace) -> None:
             "expert_episodes",
             "force_calls",
             "grid_seeds",
+            "grid_rounds",
             "clock",
         )
         if getattr(args, name) is not None

@@ -103,7 +103,8 @@ class PerfConfig:
     controller: str = "expert"
     expert_episodes: int = 3
     force_calls: int = 200
-    grid_seeds: int = 24
+    grid_seeds: int = 48
+    grid_rounds: int = 2
     seed: int = 0
     sections: tuple[str, ...] = ("envs", "vector", "expert", "force", "grid")
     clock: str = "cpu"
@@ -121,7 +122,13 @@ class PerfConfig:
     def quick(cls, **changes: Any) -> PerfConfig:
         """A tiny run (seconds): for tests and a first look, not for figures."""
         sizes: dict[str, Any] = dict(
-            steps=40, repeats=1, vector_steps=10, expert_episodes=1, force_calls=3, grid_seeds=1
+            steps=40,
+            repeats=1,
+            vector_steps=10,
+            expert_episodes=1,
+            force_calls=3,
+            grid_seeds=1,
+            grid_rounds=1,
         )
         sizes.update(changes)
         return cls(**sizes)
@@ -401,7 +408,13 @@ def measure_grid(config: PerfConfig) -> dict[str, Any]:
     """Episodes per second of an evaluation grid with 1 and 2 worker processes.
 
     The grid is the cube rolled one and two faces, ``grid_seeds`` seeds each, through
-    :func:`benchmarks.evaluate.run_grid` (each worker builds its own environments).
+    :func:`benchmarks.evaluate.run_grid` as a user runs it (each run starts its own pool and
+    its workers build their own environments); the time is that of the whole call. Each of
+    ``grid_rounds`` rounds runs it with 1 and 2 workers, in the order 1, 2 then 2, 1 and so
+    on, so that a drift in the machine's load weighs on both alike; the rates are of the
+    summed times. The grid is large enough (96 episodes by default, about 5 s with one
+    worker) that the fixed costs of a run (the pool's start, the env compiles) do not
+    dominate it.
     """
     from benchmarks.evaluate import make_env, run_grid
 
@@ -412,12 +425,24 @@ def measure_grid(config: PerfConfig) -> dict[str, Any]:
         env = make_env(cell)
         make_controller(cell.controller, env)
         env.close()
-    out: dict[str, Any] = {"controller": config.controller, "episodes": len(grid)}
-    for workers in (1, 2):
-        start = time.perf_counter()
-        run_grid(grid, workers, progress=None)
-        seconds = time.perf_counter() - start
-        out[f"workers_{workers}"] = {"seconds": seconds, "episodes_per_s": len(grid) / seconds}
+    out: dict[str, Any] = {
+        "controller": config.controller,
+        "episodes": len(grid),
+        "rounds": config.grid_rounds,
+    }
+    seconds: dict[int, list[float]] = {1: [], 2: []}
+    for r in range(config.grid_rounds):
+        for workers in (1, 2) if r % 2 == 0 else (2, 1):
+            start = time.perf_counter()
+            run_grid(grid, workers, progress=None)
+            seconds[workers].append(time.perf_counter() - start)
+    for workers, times in seconds.items():
+        total = sum(times)
+        out[f"workers_{workers}"] = {
+            "seconds": total,
+            "seconds_per_round": times,
+            "episodes_per_s": len(grid) * len(times) / total,
+        }
     out["speedup_2_workers"] = (
         out["workers_2"]["episodes_per_s"] / out["workers_1"]["episodes_per_s"]
     )
@@ -565,7 +590,8 @@ def format_report(result: dict[str, Any]) -> str:
     grid = result.get("grid")
     if grid:
         lines.append(
-            f"evaluation grid ({grid['controller']}, {grid['episodes']} episodes): "
+            f"evaluation grid ({grid['controller']}, {grid['episodes']} episodes, "
+            f"{grid.get('rounds', 1)} round(s)): "
             f"{grid['workers_1']['episodes_per_s']:.2f} episodes/s with 1 worker, "
             f"{grid['workers_2']['episodes_per_s']:.2f} with 2: x{grid['speedup_2_workers']:.2f}"
         )
