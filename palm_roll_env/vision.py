@@ -173,6 +173,29 @@ _COPLANAR = 1e-9
 _WELL_POSED = 1e-16
 
 
+def _cross_covariance_of_three(
+    values: list[float], coords: list[list[float]]
+) -> tuple[float, float, float, float, float, float]:
+    """The columns c, d of ``C = sum_i (q_i - mean q) a_i^T`` for three points, as
+    :meth:`PoseEstimator._planar_frame`'s loops sum them (the same operations in the same
+    order, from 0.0), without the loops' iterators: the step path's default sensor."""
+    x0, y0, z0, x1, y1, z1, x2, y2, z2 = values
+    mx = ((0.0 + x0) + x1 + x2) / 3
+    my = ((0.0 + y0) + y1 + y2) / 3
+    mz = ((0.0 + z0) + z1 + z2) / 3
+    (a10, a20), (a11, a21), (a12, a22) = coords
+    qx, qy, qz = x0 - mx, y0 - my, z0 - mz
+    c0, c1, c2 = 0.0 + qx * a10, 0.0 + qy * a10, 0.0 + qz * a10
+    d0, d1, d2 = 0.0 + qx * a20, 0.0 + qy * a20, 0.0 + qz * a20
+    qx, qy, qz = x1 - mx, y1 - my, z1 - mz
+    c0, c1, c2 = c0 + qx * a11, c1 + qy * a11, c2 + qz * a11
+    d0, d1, d2 = d0 + qx * a21, d1 + qy * a21, d2 + qz * a21
+    qx, qy, qz = x2 - mx, y2 - my, z2 - mz
+    c0, c1, c2 = c0 + qx * a12, c1 + qy * a12, c2 + qz * a12
+    d0, d1, d2 = d0 + qx * a22, d1 + qy * a22, d2 + qz * a22
+    return c0, c1, c2, d0, d1, d2
+
+
 class PoseEstimator:
     """:func:`estimate_pose` for one fixed set of model points, prepared once.
 
@@ -372,6 +395,9 @@ class PoseEstimator:
         plane = self._plane
         assert plane is not None
         coords = plane[0]
+        if len(coords) == 3 and mean is None:  # the default sensor: the same sums, written out
+            c0, c1, c2, d0, d1, d2 = _cross_covariance_of_three(values, coords)
+            return self._frame_of(c0, c1, c2, d0, d1, d2)
         if mean is None:
             x = y = z = 0.0
             it = iter(values)
@@ -396,6 +422,13 @@ class PoseEstimator:
             d0 += qx * a2
             d1 += qy * a2
             d2 += qz * a2
+        return self._frame_of(c0, c1, c2, d0, d1, d2)
+
+    @staticmethod
+    def _frame_of(
+        c0: float, c1: float, c2: float, d0: float, d1: float, d2: float
+    ) -> tuple[float, ...] | None:
+        """:meth:`_planar_frame` from the columns c, d of the cross-covariance C."""
         # G = C^T C; G^(-1/2) = adj(G + sI) / (s t), s = sqrt(det G), t = sqrt(tr G + 2 s).
         gcc = c0 * c0 + c1 * c1 + c2 * c2
         gdd = d0 * d0 + d1 * d1 + d2 * d2
@@ -568,13 +601,28 @@ class VisionSensor:
         # model_points @ rot.T + pos, in floats (a few dozen products: no BLAS call).
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         x, y, z = pos
-        exact: list[float] = []
-        for px, py, pz in self._rows:
-            exact += (
-                r00 * px + r01 * py + r02 * pz + x,
-                r10 * px + r11 * py + r12 * pz + y,
-                r20 * px + r21 * py + r22 * pz + z,
-            )
+        rows = self._rows
+        if len(rows) == 3:  # the default sensor: the loop below, written out
+            (px0, py0, pz0), (px1, py1, pz1), (px2, py2, pz2) = rows
+            exact = [
+                r00 * px0 + r01 * py0 + r02 * pz0 + x,
+                r10 * px0 + r11 * py0 + r12 * pz0 + y,
+                r20 * px0 + r21 * py0 + r22 * pz0 + z,
+                r00 * px1 + r01 * py1 + r02 * pz1 + x,
+                r10 * px1 + r11 * py1 + r12 * pz1 + y,
+                r20 * px1 + r21 * py1 + r22 * pz1 + z,
+                r00 * px2 + r01 * py2 + r02 * pz2 + x,
+                r10 * px2 + r11 * py2 + r12 * pz2 + y,
+                r20 * px2 + r21 * py2 + r22 * pz2 + z,
+            ]
+        else:
+            exact = []
+            for px, py, pz in rows:
+                exact += (
+                    r00 * px + r01 * py + r02 * pz + x,
+                    r10 * px + r11 * py + r12 * pz + y,
+                    r20 * px + r21 * py + r22 * pz + z,
+                )
         flat = np.array(exact)
         if self._noise_std == 0.0:
             return flat, exact
