@@ -283,6 +283,7 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
 ) -> None:
     import benchmarks.grid as grid_module
     from benchmarks.evaluate import make_env
+    from palm_roll_env import Randomization
 
     asked: list[Any] = []
     monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
@@ -290,7 +291,7 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
         Cell.make("expert", prism="cube", target_face=1),
         Cell.make("expert", prism="cube", mass=0.3, friction=0.9, target_face=1),
         Cell.make("expert", prism="trapezoid", com_offset=(0.0, 0.002, 0.0), prior_mass=0.2),
-        Cell.make("expert", prism="cube", randomize={"mass": (0.1, 0.2)}),
+        Cell.make("expert", prism="cube", randomize=Randomization(mass=(0.1, 0.2))),
         Cell.make("expert", prism="cube", mass=-1.0),
     ]
     grid_module.prepare_controllers(cells)
