@@ -595,6 +595,10 @@ def format_report(result: dict[str, Any]) -> str:
             f"{grid['workers_1']['episodes_per_s']:.2f} episodes/s with 1 worker, "
             f"{grid['workers_2']['episodes_per_s']:.2f} with 2: x{grid['speedup_2_workers']:.2f}"
         )
+        rounds = [grid[f"workers_{n}"].get("seconds_per_round") for n in (1, 2)]
+        if all(rounds):
+            one, two = (", ".join(f"{t:.2f}" for t in times) for times in rounds)
+            lines.append(f"  wall time per run, s: 1 worker {one}; 2 workers {two}")
     if result["targets"]:
         lines.append("")
         lines.append("ratios against the targets")
