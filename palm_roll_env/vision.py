@@ -150,12 +150,19 @@ def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
     return x / norm, y / norm, z / norm, w / norm
 
 
-#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation): two byte
-#: strings and the rotation's 9 entries (an immutable tuple; callers get arrays made from it).
-#: The environment fits the vision block of every observation and a controller fed that
-#: observation fits the same block again; this one-entry memo of a pure function gives the
-#: second caller the first's rotation instead of a second fit.
-_last_fit: tuple[bytes, bytes, tuple[float, ...]] | None = None
+#: A closed-form fit kept in the memo: the estimator that made it and its frame.
+_Frame = tuple["PoseEstimator", tuple[float, ...]]
+#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation, frame):
+#: two byte strings; the rotation's 9 entries (an immutable tuple; callers get arrays made from
+#: it) or None; for the closed-form fit the estimator that made it with the images
+#: ``R e1, R e2, R n`` of its plane's basis (9 floats), or None. The environment fits the
+#: vision block of every observation and a controller fed that observation fits the same block
+#: again; this one-entry memo of a pure function gives the second caller the first's rotation
+#: instead of a second fit. The environment itself needs one column of the rotation, so it
+#: leaves the rotation None and the frame in the memo; whoever asks for the whole rotation
+#: composes it from the frame (the same expressions on the same basis, the same numbers) and
+#: puts it in the memo.
+_last_fit: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None] | None = None
 #: The estimator :func:`estimate_pose` made last (it is called with the same model points).
 _last_estimator: PoseEstimator | None = None
 #: Centred model points whose smallest singular value is below this share of the largest are
@@ -164,6 +171,29 @@ _COPLANAR = 1e-9
 #: The closed-form fit hands over to the SVD when det(C^T C) / trace(C^T C)^2 is below this,
 #: i.e. the observed points are close to collinear (ratio of singular values below ~1e-8).
 _WELL_POSED = 1e-16
+
+
+def _cross_covariance_of_three(
+    values: list[float], coords: list[list[float]]
+) -> tuple[float, float, float, float, float, float]:
+    """The columns c, d of ``C = sum_i (q_i - mean q) a_i^T`` for three points, as
+    :meth:`PoseEstimator._planar_frame`'s loops sum them (the same operations in the same
+    order, from 0.0), without the loops' iterators: the step path's default sensor."""
+    x0, y0, z0, x1, y1, z1, x2, y2, z2 = values
+    mx = ((0.0 + x0) + x1 + x2) / 3
+    my = ((0.0 + y0) + y1 + y2) / 3
+    mz = ((0.0 + z0) + z1 + z2) / 3
+    (a10, a20), (a11, a21), (a12, a22) = coords
+    qx, qy, qz = x0 - mx, y0 - my, z0 - mz
+    c0, c1, c2 = 0.0 + qx * a10, 0.0 + qy * a10, 0.0 + qz * a10
+    d0, d1, d2 = 0.0 + qx * a20, 0.0 + qy * a20, 0.0 + qz * a20
+    qx, qy, qz = x1 - mx, y1 - my, z1 - mz
+    c0, c1, c2 = c0 + qx * a11, c1 + qy * a11, c2 + qz * a11
+    d0, d1, d2 = d0 + qx * a21, d1 + qy * a21, d2 + qz * a21
+    qx, qy, qz = x2 - mx, y2 - my, z2 - mz
+    c0, c1, c2 = c0 + qx * a12, c1 + qy * a12, c2 + qz * a12
+    d0, d1, d2 = d0 + qx * a22, d1 + qy * a22, d2 + qz * a22
+    return c0, c1, c2, d0, d1, d2
 
 
 class PoseEstimator:
@@ -216,7 +246,7 @@ class PoseEstimator:
         key = observed.tobytes() if shape == self._shape or shape == self._flat_shape else None
         last = _last_fit
         if key is not None and last is not None and last[1] == key and last[0] == self._key:
-            return last[2]
+            return self._remembered(last)
         rot: tuple[float, ...] | None = None
         if self._plane is not None and key is not None:
             rot = self._planar_rotation(
@@ -228,7 +258,22 @@ class PoseEstimator:
             matrix = self._rotation(self._p_rows, q, q_mean)
             rot = None if matrix is None else tuple(matrix.ravel().tolist())
         if rot is not None and key is not None and observed.dtype == np.float64:
-            _last_fit = (self._key, key, rot)
+            _last_fit = (self._key, key, rot, None)
+        return rot
+
+    @staticmethod
+    def _remembered(
+        last: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None],
+    ) -> tuple[float, ...]:
+        """The rotation of the memo entry ``last``; composed from the frame by the estimator
+        that fitted it (on its own basis), and remembered, when only the frame was kept."""
+        global _last_fit
+        rot = last[2]
+        if rot is None:
+            kept = last[3]
+            assert kept is not None
+            rot = kept[0]._compose(kept[1])
+            _last_fit = (last[0], last[1], rot, kept)
         return rot
 
     def _rotation_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, ...]:
@@ -239,13 +284,51 @@ class PoseEstimator:
         key = flat.tobytes()
         last = _last_fit
         if last is not None and last[1] == key and last[0] == self._key:
-            return last[2]
+            return self._remembered(last)
         if self._plane is not None:
-            rot = self._planar_rotation(flat.tolist(), None)
-            if rot is not None:
-                _last_fit = (self._key, key, rot)
+            frame = self._planar_frame(flat.tolist(), None)
+            if frame is not None:
+                rot = self._compose(frame)
+                _last_fit = (self._key, key, rot, (self, frame))
                 return rot
         return self.rotation_floats(flat.reshape(self._shape))
+
+    def _second_column_of_flat(
+        self, flat: NDArray[np.float64], values: list[float] | None = None
+    ) -> tuple[float, float, float]:
+        """Column 1 of :meth:`_rotation_of_flat` (entries 1, 4, 7 of its 9): the same numbers.
+
+        ``values``: ``flat`` as a list of floats, if the caller has it. The closed-form fit
+        works out this column only and remembers its frame, from which a later caller of the
+        same points gets the whole rotation; other fits go through :meth:`_rotation_of_flat`.
+        """
+        global _last_fit
+        key = flat.tobytes()
+        last = _last_fit
+        estimator: PoseEstimator = self
+        frame: tuple[float, ...] | None = None
+        if last is not None and last[1] == key and last[0] == self._key:
+            kept = last[3]
+            if kept is None:
+                _, r01, _, _, r11, _, _, r21, _ = self._remembered(last)
+                return r01, r11, r21
+            estimator, frame = kept
+        elif self._plane is not None:
+            frame = self._planar_frame(flat.tolist() if values is None else values, None)
+            if frame is not None:
+                _last_fit = (self._key, key, None, (self, frame))
+        if frame is None:
+            _, r01, _, _, r11, _, _, r21, _ = self._rotation_of_flat(flat)
+            return r01, r11, r21
+        plane = estimator._plane
+        assert plane is not None
+        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
+        _, (_, e11, _), (_, e21, _), (_, n1, _) = plane
+        return (
+            u0 * e11 + v0 * e21 + w0 * n1,
+            u1 * e11 + v1 * e21 + w1 * n1,
+            u2 * e11 + v2 * e21 + w2 * n1,
+        )
 
     def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
         """The fitted rotation's 9 entries, row by row, as floats (what :meth:`rotation` holds)."""
@@ -301,9 +384,20 @@ class PoseEstimator:
         ``values``: the observed points' coordinates, flat (x0, y0, z0, x1, ...). None when the
         points are not finite or the observed ones are close to collinear.
         """
+        frame = self._planar_frame(values, mean)
+        return None if frame is None else self._compose(frame)
+
+    def _planar_frame(
+        self, values: list[float], mean: tuple[float, float, float] | None
+    ) -> tuple[float, ...] | None:
+        """The closed-form fit's images ``R e1, R e2, R n`` of the plane's basis (9 floats, by
+        vector); None as :meth:`_planar_rotation`. :meth:`_compose` makes the rotation."""
         plane = self._plane
         assert plane is not None
-        coords, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
+        coords = plane[0]
+        if len(coords) == 3 and mean is None:  # the default sensor: the same sums, written out
+            c0, c1, c2, d0, d1, d2 = _cross_covariance_of_three(values, coords)
+            return self._frame_of(c0, c1, c2, d0, d1, d2)
         if mean is None:
             x = y = z = 0.0
             it = iter(values)
@@ -328,6 +422,13 @@ class PoseEstimator:
             d0 += qx * a2
             d1 += qy * a2
             d2 += qz * a2
+        return self._frame_of(c0, c1, c2, d0, d1, d2)
+
+    @staticmethod
+    def _frame_of(
+        c0: float, c1: float, c2: float, d0: float, d1: float, d2: float
+    ) -> tuple[float, ...] | None:
+        """:meth:`_planar_frame` from the columns c, d of the cross-covariance C."""
         # G = C^T C; G^(-1/2) = adj(G + sI) / (s t), s = sqrt(det G), t = sqrt(tr G + 2 s).
         gcc = c0 * c0 + c1 * c1 + c2 * c2
         gdd = d0 * d0 + d1 * d1 + d2 * d2
@@ -345,6 +446,15 @@ class PoseEstimator:
         u0, u1, u2 = c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd
         v0, v1, v2 = d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd
         w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+        return u0, u1, u2, v0, v1, v2, w0, w1, w2
+
+    def _compose(self, frame: tuple[float, ...]) -> tuple[float, ...]:
+        """The rotation's 9 entries, row by row, from the frame of :meth:`_planar_frame`:
+        ``R = [R e1, R e2, R n] [e1, e2, n]^T``."""
+        plane = self._plane
+        assert plane is not None
+        _, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
+        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
         return (
             u0 * e10 + v0 * e20 + w0 * n0,
             u0 * e11 + v0 * e21 + w0 * n1,
@@ -477,21 +587,45 @@ class VisionSensor:
     ) -> NDArray[np.float64]:
         """:meth:`measure` flat, (3 count,), from the rotation's 9 entries row by row and the
         position as floats: the same numbers and the same draws from ``rng``."""
+        return self._measure_values(rot, pos, rng)[0]
+
+    def _measure_values(
+        self, rot: list[float], pos: list[float], rng: np.random.Generator | None
+    ) -> tuple[NDArray[np.float64], list[float] | None]:
+        """:meth:`_measure_flat`, and the measurement as a list of floats when there is no
+        noise (None otherwise): ``rng`` is read only when there is noise, and may be None
+        then."""
         points = self.model_points
         if points is not self._rows_of:  # model_points reassigned: its rows afresh
             self._rows, self._rows_of = tuple(map(tuple, points.tolist())), points
         # model_points @ rot.T + pos, in floats (a few dozen products: no BLAS call).
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         x, y, z = pos
-        exact: list[float] = []
-        for px, py, pz in self._rows:
-            exact += (
-                r00 * px + r01 * py + r02 * pz + x,
-                r10 * px + r11 * py + r12 * pz + y,
-                r20 * px + r21 * py + r22 * pz + z,
-            )
+        rows = self._rows
+        if len(rows) == 3:  # the default sensor: the loop below, written out
+            (px0, py0, pz0), (px1, py1, pz1), (px2, py2, pz2) = rows
+            exact = [
+                r00 * px0 + r01 * py0 + r02 * pz0 + x,
+                r10 * px0 + r11 * py0 + r12 * pz0 + y,
+                r20 * px0 + r21 * py0 + r22 * pz0 + z,
+                r00 * px1 + r01 * py1 + r02 * pz1 + x,
+                r10 * px1 + r11 * py1 + r12 * pz1 + y,
+                r20 * px1 + r21 * py1 + r22 * pz1 + z,
+                r00 * px2 + r01 * py2 + r02 * pz2 + x,
+                r10 * px2 + r11 * py2 + r12 * pz2 + y,
+                r20 * px2 + r21 * py2 + r22 * pz2 + z,
+            ]
+        else:
+            exact = []
+            for px, py, pz in rows:
+                exact += (
+                    r00 * px + r01 * py + r02 * pz + x,
+                    r10 * px + r11 * py + r12 * pz + y,
+                    r20 * px + r21 * py + r22 * pz + z,
+                )
         flat = np.array(exact)
         if self._noise_std == 0.0:
-            return flat
+            return flat, exact
+        assert rng is not None, "a noisy measurement needs its random generator"
         flat += rng.normal(0.0, self._noise_std, size=(len(self._rows), 3)).ravel()
-        return flat
+        return flat, None
