@@ -163,6 +163,9 @@ def _finite_scalar(value: float, name: str, *, positive: bool = False) -> float:
 MAX_WRENCH = 1e6
 #: Largest distance (m) of a contact from the centre of mass.
 MAX_LEVER = 10.0
+#: Smallest friction coefficient accepted: below it the cones are lines, the forces needed
+#: to hold anything sideways grow as 1 / mu and overflow (mu = 1e-300 did).
+MIN_FRICTION = 1e-6
 
 
 def _unit(vector: FloatArray, name: str) -> FloatArray:
@@ -357,7 +360,7 @@ def solve_contact_forces(
             (a zero normal is rejected).
         com: object centre of mass ``x`` (3,).
         wrench: ``(F, tau)`` as a pair of 3-vectors or one 6-vector (N, N m about ``x``).
-        mu: friction coefficient ``> 0``.
+        mu: friction coefficient, at least MIN_FRICTION.
         w1: weight of the normal-alignment term (paper: 50).
         w2: weight of the magnitude term (paper: 1).
         force_scale: ``rho`` (N); default :func:`default_force_scale`.
@@ -401,6 +404,10 @@ def solve_contact_forces(
             f"{MAX_LEVER:g} m of it"
         )
     friction = _finite_scalar(mu, "mu", positive=True)
+    if friction < MIN_FRICTION:
+        raise ValueError(
+            f"mu={friction!r} is not allowed; give a friction coefficient >= {MIN_FRICTION:g}"
+        )
     weight1 = _finite_scalar(w1, "w1")
     weight2 = _finite_scalar(w2, "w2")
     if weight1 == 0.0 and weight2 == 0.0:

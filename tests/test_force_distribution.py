@@ -255,6 +255,7 @@ def test_force_distribution_error_is_a_value_error() -> None:
         ({"wrench": [np.inf, 0, 0, 0, 0, 0]}, "wrench"),
         ({"mu": 0.0}, "mu"),
         ({"mu": float("nan")}, "mu"),
+        ({"mu": 1e-300}, "mu"),  # its 1/mu forces overflowed (found by Hypothesis)
         ({"points": np.full((3, 3), np.nan)}, "points"),
     ],
 )
