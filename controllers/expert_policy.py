@@ -54,9 +54,16 @@ from controllers.finger_corrections import (
     overshoot_bend,
 )
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
-from controllers.hand_kinematics import HandKinematics
+from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
 from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert
 from controllers.palm_tilt import energy_after_cycle
+from controllers.transport import (
+    TransportPath,
+    landing_point,
+    plan_transport,
+    reached_drop,
+    release_slide,
+)
 from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import (
     ARM_JOINTS,
@@ -67,6 +74,9 @@ from palm_roll_env.constants import (
     GRAVITY,
     HAND_JOINTS,
     HELD_GAIN,
+    TRANSPORT_DROP_TOLERANCE,
+    TRANSPORT_SPEED,
+    TRANSPORT_TIMEOUT,
 )
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
@@ -86,6 +96,7 @@ PHASE_TIME = {
     "turn": 1.6,
     "transport": 0.4,
     "release": 0.1,
+    "level": 0.3,
 }
 #: Height (m) of the pre-grasp above the grasp pose, and of the lift.
 APPROACH_HEIGHT = 0.04
@@ -191,6 +202,11 @@ class ExpertPolicy:
             "table": CornerAverage(),
             "held": HeldCorners(HELD_GAIN),
             "held_hand": None,
+            "transport": None,
+            "drop_tilt": 0.0,
+            "landing": None,
+            "released_by": None,
+            "slide": np.zeros(3),
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -244,13 +260,17 @@ class ExpertPolicy:
             if t >= PHASE_TIME["turn"]:
                 self._next(memory, "transport", target)
         elif phase == "transport":
+            if memory["transport"] is None:
+                self._plan_transport(memory, obs, start)
+            path: TransportPath = memory["transport"]
             goal = dict(start)
-            goal["mount_tilt"] = self._drop_tilt(memory)
+            goal["mount_tilt"] = memory["drop_tilt"]
             target = _blend(start, goal, _smooth(t / PHASE_TIME["transport"]))
-            if t >= PHASE_TIME["transport"]:
-                self._next(memory, "release", target)
+            target.update(path.joints_at(self._path_length(t)))
         elif phase == "release":
             goal = dict(start)
+            for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
+                goal[j] = start[j] + float(d)
             for j in HAND_JOINTS:
                 if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
                     goal[j] = 0.0
@@ -259,6 +279,11 @@ class ExpertPolicy:
             if t >= PHASE_TIME["release"]:
                 self._next(memory, "settle", target)
         elif phase == "settle":
+            # The palm levels again: tilted fingertips-up, it tipped a landed trapezoid back
+            # onto its leg (face 1), from where the roll overshot the target face.
+            goal = dict(start)
+            goal["mount_tilt"] = 0.0
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["level"]))
             pos, _ = self._object_pose(obs)
             last = memory["last_com"]
             memory["last_com"] = pos
@@ -269,16 +294,33 @@ class ExpertPolicy:
                 self._next(memory, "roll", target)
         if phase in ("close", "lift", "turn", "transport"):
             scale = _smooth(t / PHASE_TIME["close"]) if phase == "close" else 1.0
-            target = self._grip(memory, obs, target, scale)
+            desired = None
+            if phase == "transport":
+                desired = memory["transport"].com_at(self._path_length(t))
+            hold = dict(target)
+            target = self._grip(memory, obs, target, scale, desired)
+            if phase == "transport" and self._release_now(memory, obs, t):
+                self._next(memory, "release", hold)
         if phase == "roll":
             target = self._roll(memory, obs, start)
         memory["hold"] = target
         return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(target))
 
     def _grip(
-        self, memory: dict[str, Any], obs: FloatArray, target: dict[str, float], scale: float
+        self,
+        memory: dict[str, Any],
+        obs: FloatArray,
+        target: dict[str, float],
+        scale: float,
+        com_desired_hand: FloatArray | None = None,
     ) -> dict[str, float]:
-        """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp."""
+        """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp.
+
+        ``com_desired_hand`` is eq. 9's desired position ``u_bar`` in the hand frame (the
+        transport path's point); None holds the object where it is (``u_bar = u``). While
+        transporting, eq. 10's desired direction is the palm's inward normal and ``v`` the
+        outward normal of the face the object will land on (it should land flat).
+        """
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
         palm_pos, palm_rot = self.layout.palm_pose(obs)
@@ -287,13 +329,18 @@ class ExpertPolicy:
         pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
         memory["held_hand"] = (palm_rot.T @ (corners - palm_pos).T).T, palm_rot.T @ (com - palm_pos)
+        com_desired, v, v_desired = com, rot[:, 1], rot[:, 1]
+        if com_desired_hand is not None:
+            com_desired = palm_pos + palm_rot @ com_desired_hand
+            v = rot @ self._landing_normal(rot, palm_rot)
+            v_desired = -palm_rot[:, 1]
         torques = holding_torques(
             self.kin,
             memory["plan"],
             com,
-            com,
-            rot[:, 1],
-            rot[:, 1],
+            com_desired,
+            v,
+            v_desired,
             self.prism.mass,
             self.prism.friction,
             grip=self.grip_force * scale,
@@ -303,21 +350,75 @@ class ExpertPolicy:
             out[j] = out[j] + tau / self._kp[j]
         return out
 
-    def _drop_tilt(self, memory: dict[str, Any]) -> float:
-        """Palm tilt (rad; negative raises the fingertips) at which the released object,
-        falling straight down, lands with its centre of mass above the drop spot.
+    def _landing_normal(self, rot: FloatArray, palm_rot: FloatArray) -> FloatArray:
+        """Object-frame outward normal of the face turned most toward the palm."""
+        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
+        down = rot.T @ -palm_rot[:, 1]
+        return normals[int(np.argmax(normals @ down))]
 
-        The held object's lowest corner is ``gap`` above the palm and its centre of mass at
-        hand z ``z``; tilted by ``-a`` it falls ``gap`` along the palm normal and
-        ``gap * tan(a)`` toward the wrist, so ``tan(a) = (z - z_drop) / gap``, limited to
-        GRASP_DROP_TILT (never toward the fingertips).
+    def _path_length(self, t: float) -> float:
+        """Length (m) along the transport path the desired centre of mass has reached at ``t``."""
+        return TRANSPORT_SPEED * t
+
+    def _plan_transport(
+        self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]
+    ) -> None:
+        """The transport path (:func:`controllers.transport.plan_transport`) from where the
+        grasp holds the object to the drop location, and the palm tilt at the release.
+
+        The drop location is the drop spot's hand (x, z) at the holding height. The grasp's
+        fingertip targets (the tight grasp, inside the faces) are carried along with the
+        object. Where the fingers' workspace ends the path short, the palm tilts fingertips-up
+        so that the object, falling straight down from the path's end, lands nearer the
+        spot (:meth:`_drop_tilt`).
         """
-        if memory["held_hand"] is None:
-            return 0.0
+        blocks = self.layout.blocks
+        self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
+        plan: GraspPlan = memory["plan"]
+        fingers = {j: start[j] for f in plan.points for j in FINGER_JOINTS[f]}
+        self.kin.set_named(fingers)
+        palm_pos, palm_rot = self.kin.palm_pose()
+        tips = {f: palm_rot.T @ (self.kin.tip(f) - palm_pos) for f in plan.points}
         corners, com = memory["held_hand"]
+        goal = np.array([self.drop_spot[0], com[1], self.drop_spot[1]])
+        path = plan_transport(self.kin, tips, fingers, com, goal)
+        memory["transport"] = path
+        memory["drop_tilt"] = self._drop_tilt(corners, com, path.end)
+
+    def _drop_tilt(self, corners: FloatArray, com: FloatArray, end: FloatArray) -> float:
+        """Palm tilt (rad; negative raises the fingertips) at which the object, released at
+        the transport path's end and falling straight down, lands with its centre of mass
+        above the drop spot.
+
+        The held object's lowest corner is ``gap`` above the palm; tilted by ``-a`` it falls
+        ``gap`` along the palm normal and ``gap * tan(a)`` toward the wrist, so
+        ``tan(a) = (z_end - z_drop) / gap``, limited to GRASP_DROP_TILT (never toward the
+        fingertips).
+        """
         gap = max(float(np.min(corners[:, 1])), 1e-3)
-        shift = float(com[2]) - self.drop_spot[1]
+        shift = float(end[2]) - self.drop_spot[1]
         return -min(max(math.atan2(shift, gap), 0.0), GRASP_DROP_TILT)
+
+    def _release_now(self, memory: dict[str, Any], obs: FloatArray, t: float) -> bool:
+        """The release test of the transport: the object's predicted landing (vision estimate,
+        falling straight down from where it is held now) is within TRANSPORT_DROP_TOLERANCE
+        of the drop spot, or the time-out: TRANSPORT_TIMEOUT after the path and the tilt.
+        """
+        corners, com = memory["held_hand"]
+        _, palm_rot = self.layout.palm_pose(obs)
+        gap = max(float(np.min(corners[:, 1])), 0.0)
+        landing = landing_point(com, gap, palm_rot.T @ np.array([0.0, 0.0, -1.0]))
+        memory["landing"] = landing
+        if reached_drop(landing, self.drop_spot, TRANSPORT_DROP_TOLERANCE):
+            memory["released_by"] = "reached"
+            return True
+        path: TransportPath = memory["transport"]
+        done = max(path.length / TRANSPORT_SPEED, PHASE_TIME["transport"])
+        if t >= done + TRANSPORT_TIMEOUT:
+            memory["released_by"] = "timeout"
+            memory["slide"] = palm_rot @ release_slide(landing, self.drop_spot)
+            return True
+        return False
 
     def _settled(self, memory: dict[str, Any], tracker: Any, target: int) -> bool:
         """Whether the object has rested on the target face for SETTLED_TIME (vision only).

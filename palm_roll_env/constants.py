@@ -44,10 +44,17 @@ __all__ = [
     "PALM_SURFACE_TOLERANCE",
     "PALM_THICKNESS",
     "PALM_WIDTH",
+    "RELEASE_SLIDE_GAIN",
+    "RELEASE_SLIDE_MAX",
     "START_EDGE_GAP",
     "TABLE_GEOM",
     "TABLE_TOP_Z",
     "TIMESTEP",
+    "TRANSPORT_DROP_TOLERANCE",
+    "TRANSPORT_IK_TOLERANCE",
+    "TRANSPORT_SPEED",
+    "TRANSPORT_STEP",
+    "TRANSPORT_TIMEOUT",
 ]
 
 #: Physics timestep (s): the paper's 1000 Hz.
@@ -195,3 +202,27 @@ GRASP_DROP_TILT: Final[float] = 0.15
 #: holding the object's wrist-side face, no longer stops it (with the thumb left in place
 #: the object came to rest leaning on it over the knuckles).
 GRASP_THUMB_RELEASE: Final[float] = -1.0
+
+# --- the full expert's transport (controllers.transport, eqs. 9-12) -------------------------
+#: Spacing (m) of the transport path's waypoints, at which the fingers' IK is solved.
+TRANSPORT_STEP: Final[float] = 0.002
+#: The transport path ends at the first waypoint the fingers' IK misses by more than this
+#: (m): the edge of the fingers' workspace.
+TRANSPORT_IK_TOLERANCE: Final[float] = 0.0015
+#: Speed (m/s) at which the desired centre of mass of eq. 9 moves along the transport path.
+TRANSPORT_SPEED: Final[float] = 0.05
+#: The fingers release the object once its predicted landing (hand x, z) is this close (m)
+#: to the drop spot.
+TRANSPORT_DROP_TOLERANCE: Final[float] = 0.003
+#: Time (s) the transport waits, after the path and the palm tilt are done, for the object to
+#: reach the drop location before it releases it anyway.
+TRANSPORT_TIMEOUT: Final[float] = 0.3
+#: Landing shift (m) toward the wrist per metre the hand slides toward its fingertips while
+#: releasing the object (controllers.transport.release_slide); less than 1 because the opening
+#: fingers drag the object along for the first few milliseconds. Measured, 2 seeds each, palm
+#: tilt 0.15 rad: 0.5-0.6 for the 0.1 kg cube, 0.7 for the 1 kg cube, 0.7-1.2 for the star.
+RELEASE_SLIDE_GAIN: Final[float] = 0.6
+#: Longest slide (m) of the release: at 6 cm the 1 kg star tipped over (2 seeds of 2), at
+#: 4 cm it did not; beyond about 6 cm the landing moves no further (the object lands while
+#: the hand still moves and rides along).
+RELEASE_SLIDE_MAX: Final[float] = 0.04
