@@ -8,6 +8,7 @@
     palm-roll-bench report --results results.jsonl [--out table.md]
     palm-roll-bench fig7 --out fig7.png
     palm-roll-bench perf --out perf.json [--quick]
+    palm-roll-bench landing --prisms cube star --masses 0.1 1.0 --seeds 5
 
 (``python -m benchmarks.cli`` is the same.) A bad option or argument ends the command with one
 line on stderr and exit status 2; nothing is run.
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from benchmarks import demo, record, soak, train
+from benchmarks import demo, landing, record, soak, train
 from benchmarks.arguments import count, json_object, non_negative_int, number
 from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
@@ -155,7 +156,7 @@ def _build_parser() -> _Parser:
         help="clock of the one-process timings: this thread's CPU time (default) or wall time",
     )
     perf.add_argument("--quiet", action="store_true", help="no progress lines")
-    for module in (soak, train, record, demo):
+    for module in (soak, train, record, demo, landing):
         module.add_parser(commands)
     return parser
 
@@ -299,7 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "perf": _perf,
             "soak": soak.run,
         }
-        if hasattr(args, "func"):  # train, record, demo: run(args) -> exit status
+        if hasattr(args, "func"):  # train, record, demo, landing: run(args) -> exit status
             return int(args.func(args))
         commands[args.command](args)
     except UsageError as exc:

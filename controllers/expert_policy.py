@@ -269,12 +269,14 @@ class ExpertPolicy:
             target.update(path.joints_at(self._path_length(t)))
         elif phase == "release":
             goal = dict(start)
-            for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
-                goal[j] = start[j] + float(d)
             for j in HAND_JOINTS:
                 if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
                     goal[j] = 0.0
             goal["THJ5"] = GRASP_THUMB_RELEASE
+            # The hand slides along its palm plane meanwhile (controllers.transport.
+            # release_slide); the palm keeps its tilt until the object has landed.
+            for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
+                goal[j] = start[j] + float(d)
             target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
             if t >= PHASE_TIME["release"]:
                 self._next(memory, "settle", target)
