@@ -4,12 +4,37 @@
 
 ``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
 ``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
-``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (hold the object
-with the contact forces of eqs. 9-12 while the palm tilts fingertips-up so that the released
-object falls onto the drop spot), ``release`` (straighten the four fingers at once and
-swing the thumb's base THJ5 out of the way; the fingers' side joints J4 stay where they
-are), ``settle`` and ``roll`` (the palm expert's tilt each contact cycle, with the finger
+``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (carry the
+object toward the drop location, :mod:`controllers.transport`: eq. 9's desired position
+``u_bar`` moves along a straight hand-frame path to the drop spot's (x, z) at the holding
+height, the finger joint references follow the path's inverse kinematics and eqs. 9-12's
+contact forces are the correction on top; eq. 10 turns the face the object will land on
+toward the palm; meanwhile the palm tilts fingertips-up; the fingers release as soon as the
+object's predicted landing is within TRANSPORT_DROP_TOLERANCE of the drop spot, or after
+TRANSPORT_TIMEOUT), ``release`` (straighten the four fingers at once and swing the thumb's
+base THJ5 out of the way, the fingers' side joints J4 staying where they are, while the hand
+slides along its palm plane by what the transport left over), ``settle`` (the palm levels
+again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
 corrections). On PalmRoll-v0 it starts at ``roll``.
+
+What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing``):
+
+* The fingers cannot carry the object: the grasp holds it with the middle and ring fingers'
+  side joints MFJ4/RFJ4 and the thumb's THJ4 at their limits, and the Shadow thumb's tip does
+  not reach below hand z ~ 2 cm, so the path ends after 0-2 mm. The object is held over the
+  knuckles (hand z ~ 5.5 cm) whatever the drop spot.
+* What moves the landing is the palm tilt (fingertips up, at most GRASP_DROP_TILT: about
+  1 cm) and a slide of the hand toward its fingertips during the release (the released object
+  falls straight down and lands further back; at most RELEASE_SLIDE_MAX, about 2.4 cm). The
+  landing is within about 1-2.5 cm of the default drop spot (0, 2 cm), mostly across the palm
+  (toward the thumb); along the rolling direction within about 1 cm.
+* Levelling the palm during the fall instead of after the landing let the star (held turned
+  about 30 deg in the grasp) land on the next face (smooth star 0.1 kg 4/5, 1 kg with noise
+  3/5); keeping the tilt through the landing tips the rough, end-tilted trapezoid of Fig. 8
+  back onto its leg. The palm keeps its tilt until the object has landed.
+* The landing face is fixed by the grasp: after the turn the face that was on top on the
+  table faces the palm (face 2 from face 0 on the cube), so a roll follows the drop only when
+  it tips the object or the target face is another.
 
 What the release learned from rendered episodes (cube, 0.1 and 1 kg):
 
@@ -19,8 +44,7 @@ What the release learned from rendered episodes (cube, 0.1 and 1 kg):
   object and tipped it over sideways; they stay put too.
 * Lowering the held object toward the palm by finger inverse kinematics lost the ring finger's
   contact and tilted the object; a quick release from the transport height (about 4 cm) lets
-  the fingers straighten before the object lands, so it lands flat on the palm and the
-  straight fingers.
+  the fingers straighten before the object lands, so it lands flat on the palm.
 * A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
   and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
   GRASP_DEPTH deeper. At 12 mm the 1 kg trapezoid (held on its legs, which narrow toward the

@@ -17,6 +17,9 @@ the hand."
 * :func:`landing_point` predicts where the released object lands (falling straight down
   in the world onto the palm plane), and :func:`reached_drop` is the release test: the
   predicted landing within a tolerance of the drop spot.
+* :func:`release_slide` is what works where the fingers cannot carry the object: the hand
+  slides along its palm plane while it releases the object, which falls straight down and
+  lands further back in the hand frame.
 
 Hand frame throughout (shared/DESIGN.md): x across the palm, y the palm normal, z toward the
 fingertips; SI units.
@@ -200,9 +203,10 @@ def release_slide(
 
     The released object falls straight down; a hand moving by ``d`` along its palm plane
     meanwhile has it land ``d`` further back in the hand frame, less what the opening fingers
-    drag along (``gain`` is the measured landing shift per slide length). Only a landing
-    beyond the spot toward the fingertips (hand z) is corrected: the hand slides toward its
-    fingertips by ``(z_landing - z_spot) / gain``, at most ``limit``.
+    drag along (``gain`` is the measured landing shift per slide length). The slide is
+    ``(landing - spot) / gain`` in hand x, and in hand z only toward the fingertips (a
+    landing short of the spot toward the wrist is left: the roll runs toward the
+    fingertips), scaled down to a length of at most ``limit``.
 
     Raises:
         ValueError: A ``gain`` not in (0, 1] or a negative ``limit``.
