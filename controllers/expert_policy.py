@@ -130,6 +130,9 @@ SETTLE_SPEED = 0.01
 SETTLE_TIME = 0.3
 #: Time (s) the object must rest on the target face before the finger corrections stop.
 SETTLED_TIME = 0.1
+#: The palm keeps its drop tilt through the landing only when the held object's landing face
+#: is turned more than this (rad) toward the next face (ExpertPolicy._keep_tilt).
+KEEP_TILT_DEVIATION = math.radians(15.0)
 
 
 def _smooth(s: float) -> float:
@@ -231,6 +234,8 @@ class ExpertPolicy:
             "landing": None,
             "released_by": None,
             "slide": np.zeros(3),
+            "held_rot": None,
+            "keep_tilt": True,
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -298,7 +303,10 @@ class ExpertPolicy:
                     goal[j] = 0.0
             goal["THJ5"] = GRASP_THUMB_RELEASE
             # The hand slides along its palm plane meanwhile (controllers.transport.
-            # release_slide); the palm keeps its tilt until the object has landed.
+            # release_slide); the palm keeps its tilt until the object has landed when the tilt
+            # turns the landing face toward the palm (_keep_tilt), else it levels meanwhile.
+            if not memory["keep_tilt"]:
+                goal["mount_tilt"] = 0.0
             for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
                 goal[j] = start[j] + float(d)
             target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
@@ -326,6 +334,7 @@ class ExpertPolicy:
             hold = dict(target)
             target = self._grip(memory, obs, target, scale, desired)
             if phase == "transport" and self._release_now(memory, obs, t):
+                memory["keep_tilt"] = self._keep_tilt(memory)
                 self._next(memory, "release", hold)
         if phase == "roll":
             target = self._roll(memory, obs, start)
@@ -355,6 +364,7 @@ class ExpertPolicy:
         pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
         memory["held_hand"] = (palm_rot.T @ (corners - palm_pos).T).T, palm_rot.T @ (com - palm_pos)
+        memory["held_rot"] = palm_rot.T @ rot
         com_desired, v, v_desired = com, rot[:, 1], rot[:, 1]
         if com_desired_hand is not None:
             com_desired = palm_pos + palm_rot @ com_desired_hand
@@ -381,6 +391,29 @@ class ExpertPolicy:
         normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
         down = rot.T @ -palm_rot[:, 1]
         return normals[int(np.argmax(normals @ down))]
+
+    def held_deviation(self, memory: dict[str, Any]) -> float:
+        """Angle (rad) about hand x by which the held object's landing face is turned past
+        lying flat on the palm, toward the next face (positive) or the one before (negative),
+        from the filtered vision estimate in the palm frame."""
+        rot = memory["held_rot"]
+        if rot is None:
+            return 0.0
+        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
+        face = int(np.argmax(normals @ (rot.T @ np.array([0.0, -1.0, 0.0]))))
+        alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
+        return math.remainder(alpha - self.prism.resting_orientation(face), 2.0 * math.pi)
+
+    def _keep_tilt(self, memory: dict[str, Any]) -> bool:
+        """Whether the palm keeps its fingertips-up drop tilt through the landing.
+
+        Only when the held object's landing face is turned toward the next face by more than
+        KEEP_TILT_DEVIATION: the tilt then turns it back onto the face it should land on (the
+        star, held turned about 30 deg). Held nearly flat or turned back (the trapezoid about
+        +5 deg, the 1 kg cube down to -14 deg) the tilt tipped the landed object back onto the
+        face before it, and the palm levels during the fall.
+        """
+        return self.held_deviation(memory) > KEEP_TILT_DEVIATION
 
     def _path_length(self, t: float) -> float:
         """Length (m) along the transport path the desired centre of mass has reached at ``t``."""
