@@ -13,8 +13,9 @@ toward the palm; meanwhile the palm tilts fingertips-up; the fingers release as 
 object's predicted landing is within TRANSPORT_DROP_TOLERANCE of the drop spot, or after
 TRANSPORT_TIMEOUT), ``release`` (straighten the four fingers at once and swing the thumb's
 base THJ5 out of the way, the fingers' side joints J4 staying where they are, while the hand
-slides along its palm plane by what the transport left over), ``settle`` (the palm levels
-again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
+slides along its palm plane by what the transport left over, and levels the palm unless the
+held object is turned toward the next face, :meth:`ExpertPolicy._keep_tilt`), ``settle``
+(the palm levels again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
 corrections). On PalmRoll-v0 it starts at ``roll``.
 
 What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing``):
@@ -30,8 +31,20 @@ What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing
   (toward the thumb); along the rolling direction within about 1 cm.
 * Levelling the palm during the fall instead of after the landing let the star (held turned
   about 30 deg in the grasp) land on the next face (smooth star 0.1 kg 4/5, 1 kg with noise
-  3/5); keeping the tilt through the landing tips the rough, end-tilted trapezoid of Fig. 8
-  back onto its leg. The palm keeps its tilt until the object has landed.
+  3/5); keeping the tilt through the landing tipped the rough, end-tilted trapezoid of Fig. 8
+  (held about +5 deg turned) back onto its leg, face 1, from where the palm expert rolled it
+  back and forth past the target until the time limit (Fig. 8 trapezoid 4/40). Which one is
+  observable before the release: the held landing face's turn about hand x past lying flat
+  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate). The tilt turns a
+  face turned toward the next face back onto the right one, and tips one held flat or turned
+  back onto the face before it; it is kept through the landing only beyond
+  KEEP_TILT_DEVIATION (15 deg) toward the next face, and the palm levels during the fall
+  otherwise (Fig. 8 trapezoid 10/10 at 5 seeds, the star unchanged).
+* The Fig. 8 1 kg cube does not tip back: on the rough faces it turns 20-40 deg about the
+  grasp's pinch axis (hand z) during the turn (grip force 12, 20 or 30 N the same), falls
+  onto the edge of an end face, and comes to rest standing on that end face, which no palm
+  tilt about hand x rolls (the tracker's resting face then flickers). That is the grasp, not
+  the release, and is left as it is.
 * The landing face is fixed by the grasp: after the turn the face that was on top on the
   table faces the palm (face 2 from face 0 on the cube), so a roll follows the drop only when
   it tips the object or the target face is another.
@@ -313,8 +326,9 @@ class ExpertPolicy:
             if t >= PHASE_TIME["release"]:
                 self._next(memory, "settle", target)
         elif phase == "settle":
-            # The palm levels again: tilted fingertips-up, it tipped a landed trapezoid back
-            # onto its leg (face 1), from where the roll overshot the target face.
+            # The palm levels again (if it kept its tilt through the landing): tilted
+            # fingertips-up, it tipped a landed trapezoid back onto its leg (face 1), from where
+            # the roll overshot the target face.
             goal = dict(start)
             goal["mount_tilt"] = 0.0
             target = _blend(start, goal, _smooth(t / PHASE_TIME["level"]))

@@ -198,13 +198,14 @@ HELD_GAIN: Final[float] = 0.1
 #: for the cube) is out of reach: aimed at z = 0 the landing stayed 1.3-2.5 cm short.
 GRASP_DROP_SPOT: Final[tuple[float, float]] = (0.0, 0.02)
 #: Largest palm tilt (rad, fingertips up) the full expert uses, during the transport, to
-#: bring the falling object onto the drop spot; it is held until the object has landed and
-#: levelled while it settles. The object is held over the knuckles and falls about 4 cm;
-#: 0.15 rad moves its landing about 6 mm toward the wrist. 5 seeds per cell, no noise,
-#: star/cube/trapezoid at 0.1 and 1 kg (before the release slide): 0.15 rad 24/30, 0.25 rad
-#: 23/30; at 0.3 rad the star slid off toward the wrist, at 0.6 rad the cube and the star slid
-#: or rolled off. Without the tilt (the slide alone) the 1 kg star, held turned in the grasp,
-#: landed on the next face and failed (2 seeds of 2).
+#: bring the falling object onto the drop spot; the palm levels during the fall, or, for an
+#: object held turned toward the next face (the star; ExpertPolicy._keep_tilt), keeps it
+#: until the object has landed and levels while it settles. The object is held over the
+#: knuckles and falls about 4 cm; 0.15 rad moves its landing about 6 mm toward the wrist.
+#: 5 seeds per cell, no noise, star/cube/trapezoid at 0.1 and 1 kg (before the release
+#: slide): 0.15 rad 24/30, 0.25 rad 23/30; at 0.3 rad the star slid off toward the wrist, at
+#: 0.6 rad the cube and the star slid or rolled off. Without the tilt (the slide alone) the
+#: 1 kg star, held turned in the grasp, landed on the next face and failed (2 seeds of 2).
 GRASP_DROP_TILT: Final[float] = 0.15
 #: Thumb base THJ5 (rad) at the release: swung away from the palm so the upright thumb,
 #: holding the object's wrist-side face, no longer stops it (with the thumb left in place

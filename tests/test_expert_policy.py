@@ -114,3 +114,26 @@ def test_the_corrections_stop_once_the_object_rests_on_the_target_face() -> None
     memory = policy._memory[0]
     assert memory["bend"] == 0.0 and memory["push"] is None
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("prism", "degrees", "keep"),
+    [("star", 30.0, True), ("star", 5.0, False), ("trapezoid", 5.0, False), ("cube", -14.0, False)],
+)
+def test_the_palm_keeps_its_drop_tilt_only_for_an_object_held_turned_toward_the_next_face(
+    prism: str, degrees: float, keep: bool
+) -> None:
+    # The held object's landing face turned about hand x by `degrees` past lying flat on
+    # face 2: the drop tilt is kept through the landing only when it is turned well toward
+    # the next face (the star, held about 30 deg turned); else the palm levels in the fall.
+    env = gym.make("palm_roll_env:GraspRoll-v0", prism=prism)
+    policy = ExpertPolicy(env, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    memory = policy._new_memory(obs["observation"], obs["desired_goal"])
+    assert policy.held_deviation(memory) == 0.0 and policy._keep_tilt(memory) is False
+    a = policy.prism.resting_orientation(2) + np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    memory["held_rot"] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    assert policy.held_deviation(memory) == pytest.approx(np.radians(degrees))
+    assert policy._keep_tilt(memory) is keep
+    env.close()
