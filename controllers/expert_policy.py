@@ -34,17 +34,21 @@ What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing
   3/5); keeping the tilt through the landing tipped the rough, end-tilted trapezoid of Fig. 8
   (held about +5 deg turned) back onto its leg, face 1, from where the palm expert rolled it
   back and forth past the target until the time limit (Fig. 8 trapezoid 4/40). Which one is
-  observable before the release: the held landing face's turn about hand x past lying flat
-  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate). The tilt turns a
-  face turned toward the next face back onto the right one, and tips one held flat or turned
-  back onto the face before it; it is kept through the landing only beyond
-  KEEP_TILT_DEVIATION (15 deg) toward the next face, and the palm levels during the fall
-  otherwise (Fig. 8 trapezoid 10/10 at 5 seeds, the star unchanged).
-* The Fig. 8 1 kg cube does not tip back: on the rough faces it turns 20-40 deg about the
-  grasp's pinch axis (hand z) during the turn (grip force 12, 20 or 30 N the same), falls
-  onto the edge of an end face, and comes to rest standing on that end face, which no palm
-  tilt about hand x rolls (the tracker's resting face then flickers). That is the grasp, not
-  the release, and is left as it is.
+  observable before the release: the held target face's turn about hand x past lying flat
+  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate: the star about
+  +35 deg, next to the apex with the next face, the trapezoid +4 to +8, the 1 kg cube -15 to
+  -3). The tilt turns a face turned toward the next face back onto the target, and tips one
+  held flat or turned back onto the face before it; it is kept through the landing only
+  beyond KEEP_TILT_DEVIATION (15 deg) toward the next face, and the palm levels during the
+  fall otherwise (20 seeds: Fig. 8 trapezoid 40/40 on and off, every star cell 20/20 as
+  before). The turn is measured from the target face, not the nearest one: the star's
+  estimate lies within a degree of the apex and the nearest face flips between seeds.
+* The Fig. 8 1 kg cube does not tip back: on the rough faces it turns about the grasp's
+  pinch axis (hand z) during the turn, 25-40 deg in the 15 of 20 seeds that fail (about
+  22 deg in two that succeed; grip force 12, 20 or 30 N the same), falls onto the edge of an
+  end face, and comes to rest standing on that end face, which no palm tilt about hand x
+  rolls (the tracker's resting face then flickers). That is the grasp, not the release, and
+  is left as it is.
 * The landing face is fixed by the grasp: after the turn the face that was on top on the
   table faces the palm (face 2 from face 0 on the cube), so a roll follows the drop only when
   it tips the object or the target face is another.
@@ -143,7 +147,7 @@ SETTLE_SPEED = 0.01
 SETTLE_TIME = 0.3
 #: Time (s) the object must rest on the target face before the finger corrections stop.
 SETTLED_TIME = 0.1
-#: The palm keeps its drop tilt through the landing only when the held object's landing face
+#: The palm keeps its drop tilt through the landing only when the held object's target face
 #: is turned more than this (rad) toward the next face (ExpertPolicy._keep_tilt).
 KEEP_TILT_DEVIATION = math.radians(15.0)
 
@@ -406,28 +410,34 @@ class ExpertPolicy:
         down = rot.T @ -palm_rot[:, 1]
         return normals[int(np.argmax(normals @ down))]
 
-    def held_deviation(self, memory: dict[str, Any]) -> float:
-        """Angle (rad) about hand x by which the held object's landing face is turned past
-        lying flat on the palm, toward the next face (positive) or the one before (negative),
-        from the filtered vision estimate in the palm frame."""
+    def held_deviation(self, memory: dict[str, Any]) -> tuple[int, float]:
+        """The held object's landing face (the face turned most toward the palm) and the angle
+        (rad) about hand x by which the target face is turned past lying flat on the palm,
+        toward the next face (positive) or the one before (negative), from the filtered
+        vision estimate in the palm frame. (-1, 0.0) before any estimate."""
         rot = memory["held_rot"]
         if rot is None:
-            return 0.0
+            return -1, 0.0
         normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
         face = int(np.argmax(normals @ (rot.T @ np.array([0.0, -1.0, 0.0]))))
         alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
-        return math.remainder(alpha - self.prism.resting_orientation(face), 2.0 * math.pi)
+        target = self.prism.resting_orientation(int(memory["palm"]["target"]))
+        return face, math.remainder(alpha - target, 2.0 * math.pi)
 
     def _keep_tilt(self, memory: dict[str, Any]) -> bool:
         """Whether the palm keeps its fingertips-up drop tilt through the landing.
 
-        Only when the held object's landing face is turned toward the next face by more than
-        KEEP_TILT_DEVIATION: the tilt then turns it back onto the face it should land on (the
-        star, held turned about 30 deg). Held nearly flat or turned back (the trapezoid about
-        +5 deg, the 1 kg cube down to -14 deg) the tilt tipped the landed object back onto the
-        face before it, and the palm levels during the fall.
+        Only when the held object lands on the target face or the next one and the target face
+        is turned toward the next face by more than KEEP_TILT_DEVIATION: the tilt then turns
+        it back onto the target face (the star, held about 30-35 deg turned, next to the apex
+        between the two faces). Held nearly flat or turned back (the trapezoid about +5 deg,
+        the 1 kg cube down to -14 deg) the tilt tipped the landed object back onto the face
+        before it, and the palm levels during the fall.
         """
-        return self.held_deviation(memory) > KEEP_TILT_DEVIATION
+        face, deviation = self.held_deviation(memory)
+        target = int(memory["palm"]["target"])
+        near = face in (target, (target + 1) % self.prism.n_faces)
+        return near and deviation > KEEP_TILT_DEVIATION
 
     def _path_length(self, t: float) -> float:
         """Length (m) along the transport path the desired centre of mass has reached at ``t``."""

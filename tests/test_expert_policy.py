@@ -118,7 +118,13 @@ def test_the_corrections_stop_once_the_object_rests_on_the_target_face() -> None
 
 @pytest.mark.parametrize(
     ("prism", "degrees", "keep"),
-    [("star", 30.0, True), ("star", 5.0, False), ("trapezoid", 5.0, False), ("cube", -14.0, False)],
+    [
+        ("star", 30.0, True),
+        ("star", 36.5, True),
+        ("star", 5.0, False),
+        ("trapezoid", 5.0, False),
+        ("cube", -14.0, False),
+    ],
 )
 def test_the_palm_keeps_its_drop_tilt_only_for_an_object_held_turned_toward_the_next_face(
     prism: str, degrees: float, keep: bool
@@ -130,10 +136,12 @@ def test_the_palm_keeps_its_drop_tilt_only_for_an_object_held_turned_toward_the_
     policy = ExpertPolicy(env, epsilon="impact")
     obs, _ = env.reset(seed=0)
     memory = policy._new_memory(obs["observation"], obs["desired_goal"])
-    assert policy.held_deviation(memory) == 0.0 and policy._keep_tilt(memory) is False
+    assert policy.held_deviation(memory) == (-1, 0.0) and policy._keep_tilt(memory) is False
     a = policy.prism.resting_orientation(2) + np.radians(degrees)
     c, s = np.cos(a), np.sin(a)
     memory["held_rot"] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-    assert policy.held_deviation(memory) == pytest.approx(np.radians(degrees))
+    face, deviation = policy.held_deviation(memory)
+    assert deviation == pytest.approx(np.radians(degrees))
+    assert face == (2 if abs(degrees) < 36.0 else 3)
     assert policy._keep_tilt(memory) is keep
     env.close()
