@@ -35,14 +35,15 @@ What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing
   (held about +5 deg turned) back onto its leg, face 1, from where the palm expert rolled it
   back and forth past the target until the time limit (Fig. 8 trapezoid 4/40). Which one is
   observable before the release: the held target face's turn about hand x past lying flat
-  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate: the star about
-  +35 deg, next to the apex with the next face, the trapezoid +4 to +8, the 1 kg cube -15 to
-  -3). The tilt turns a face turned toward the next face back onto the target, and tips one
-  held flat or turned back onto the face before it; it is kept through the landing only
-  beyond KEEP_TILT_DEVIATION (15 deg) toward the next face, and the palm levels during the
-  fall otherwise (20 seeds: Fig. 8 trapezoid 40/40 on and off, every star cell 20/20 as
-  before). The turn is measured from the target face, not the nearest one: the star's
-  estimate lies within a degree of the apex and the nearest face flips between seeds.
+  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate; the star reads
+  about +35 deg, next to the apex with the next face; measured on the true state the Fig. 8
+  trapezoid is turned +4 to +8 deg, the 1 kg cube -15 to -3). The tilt turns a face turned
+  toward the next face back onto the target, and tips one held flat or turned back onto the
+  face before it; it is kept through the landing only beyond KEEP_TILT_DEVIATION (15 deg)
+  toward the next face, and the palm levels during the fall otherwise (20 seeds: Fig. 8
+  trapezoid 40/40 on and off, every star cell 20/20 as before). The turn is measured from
+  the target face, not the nearest one: the star's estimate lies within a degree of the
+  apex and the nearest face flips between seeds.
 * The Fig. 8 1 kg cube does not tip back: on the rough faces it turns about the grasp's
   pinch axis (hand z) during the turn, 25-40 deg in the 15 of 20 seeds that fail (about
   22 deg in two that succeed; grip force 12, 20 or 30 N the same), falls onto the edge of an
