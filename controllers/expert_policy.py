@@ -4,12 +4,55 @@
 
 ``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
 ``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
-``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (hold the object
-with the contact forces of eqs. 9-12 while the palm tilts fingertips-up so that the released
-object falls onto the drop spot), ``release`` (straighten the four fingers at once and
-swing the thumb's base THJ5 out of the way; the fingers' side joints J4 stay where they
-are), ``settle`` and ``roll`` (the palm expert's tilt each contact cycle, with the finger
+``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (carry the
+object toward the drop location, :mod:`controllers.transport`: eq. 9's desired position
+``u_bar`` moves along a straight hand-frame path to the drop spot's (x, z) at the holding
+height, the finger joint references follow the path's inverse kinematics and eqs. 9-12's
+contact forces are the correction on top; eq. 10 turns the face the object will land on
+toward the palm; meanwhile the palm tilts fingertips-up; the fingers release as soon as the
+object's predicted landing is within TRANSPORT_DROP_TOLERANCE of the drop spot, or after
+TRANSPORT_TIMEOUT), ``release`` (straighten the four fingers at once and swing the thumb's
+base THJ5 out of the way, the fingers' side joints J4 staying where they are, while the hand
+slides along its palm plane by what the transport left over, and levels the palm unless the
+held object is turned toward the next face, :meth:`ExpertPolicy._keep_tilt`), ``settle``
+(the palm levels again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
 corrections). On PalmRoll-v0 it starts at ``roll``.
+
+What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing``):
+
+* The fingers cannot carry the object: the grasp holds it with the middle and ring fingers'
+  side joints MFJ4/RFJ4 and the thumb's THJ4 at their limits, and the Shadow thumb's tip does
+  not reach below hand z ~ 2 cm, so the path ends after 0-2 mm. The object is held over the
+  knuckles (hand z ~ 5.5 cm) whatever the drop spot.
+* What moves the landing is the palm tilt (fingertips up, at most GRASP_DROP_TILT: about
+  1 cm) and a slide of the hand toward its fingertips during the release (the released object
+  falls straight down and lands further back; at most RELEASE_SLIDE_MAX, about 2.4 cm). The
+  landing is within about 1-2.5 cm of the default drop spot (0, 2 cm), mostly across the palm
+  (toward the thumb); along the rolling direction within about 1 cm.
+* Levelling the palm during the fall instead of after the landing let the star (held turned
+  about 30 deg in the grasp) land on the next face (smooth star 0.1 kg 4/5, 1 kg with noise
+  3/5); keeping the tilt through the landing tipped the rough, end-tilted trapezoid of Fig. 8
+  (held about +5 deg turned) back onto its leg, face 1, from where the palm expert rolled it
+  back and forth past the target until the time limit (Fig. 8 trapezoid 4/40). Which one is
+  observable before the release: the held target face's turn about hand x past lying flat
+  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate; the star reads
+  about +35 deg, next to the apex with the next face; measured on the true state the Fig. 8
+  trapezoid is turned +4 to +8 deg, the 1 kg cube -15 to -3). The tilt turns a face turned
+  toward the next face back onto the target, and tips one held flat or turned back onto the
+  face before it; it is kept through the landing only beyond KEEP_TILT_DEVIATION (15 deg)
+  toward the next face, and the palm levels during the fall otherwise (20 seeds: Fig. 8
+  trapezoid 40/40 on and off, every star cell 20/20 as before). The turn is measured from
+  the target face, not the nearest one: the star's estimate lies within a degree of the
+  apex and the nearest face flips between seeds.
+* The Fig. 8 1 kg cube does not tip back: on the rough faces it turns about the grasp's
+  pinch axis (hand z) during the turn, 25-40 deg in the 15 of 20 seeds that fail (about
+  22 deg in two that succeed; grip force 12, 20 or 30 N the same), falls onto the edge of an
+  end face, and comes to rest standing on that end face, which no palm tilt about hand x
+  rolls (the tracker's resting face then flickers). That is the grasp, not the release, and
+  is left as it is.
+* The landing face is fixed by the grasp: after the turn the face that was on top on the
+  table faces the palm (face 2 from face 0 on the cube), so a roll follows the drop only when
+  it tips the object or the target face is another.
 
 What the release learned from rendered episodes (cube, 0.1 and 1 kg):
 
@@ -19,8 +62,7 @@ What the release learned from rendered episodes (cube, 0.1 and 1 kg):
   object and tipped it over sideways; they stay put too.
 * Lowering the held object toward the palm by finger inverse kinematics lost the ring finger's
   contact and tilted the object; a quick release from the transport height (about 4 cm) lets
-  the fingers straighten before the object lands, so it lands flat on the palm and the
-  straight fingers.
+  the fingers straighten before the object lands, so it lands flat on the palm.
 * A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
   and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
   GRASP_DEPTH deeper. At 12 mm the 1 kg trapezoid (held on its legs, which narrow toward the
@@ -54,9 +96,16 @@ from controllers.finger_corrections import (
     overshoot_bend,
 )
 from controllers.grasp import GraspPlan, holding_torques, plan_grasp
-from controllers.hand_kinematics import HandKinematics
+from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
 from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert
 from controllers.palm_tilt import energy_after_cycle
+from controllers.transport import (
+    TransportPath,
+    landing_point,
+    plan_transport,
+    reached_drop,
+    release_slide,
+)
 from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import (
     ARM_JOINTS,
@@ -67,6 +116,9 @@ from palm_roll_env.constants import (
     GRAVITY,
     HAND_JOINTS,
     HELD_GAIN,
+    TRANSPORT_DROP_TOLERANCE,
+    TRANSPORT_SPEED,
+    TRANSPORT_TIMEOUT,
 )
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
@@ -86,6 +138,7 @@ PHASE_TIME = {
     "turn": 1.6,
     "transport": 0.4,
     "release": 0.1,
+    "level": 0.3,
 }
 #: Height (m) of the pre-grasp above the grasp pose, and of the lift.
 APPROACH_HEIGHT = 0.04
@@ -95,6 +148,9 @@ SETTLE_SPEED = 0.01
 SETTLE_TIME = 0.3
 #: Time (s) the object must rest on the target face before the finger corrections stop.
 SETTLED_TIME = 0.1
+#: The palm keeps its drop tilt through the landing only when the held object's target face
+#: is turned more than this (rad) toward the next face (ExpertPolicy._keep_tilt).
+KEEP_TILT_DEVIATION = math.radians(15.0)
 
 
 def _smooth(s: float) -> float:
@@ -191,6 +247,13 @@ class ExpertPolicy:
             "table": CornerAverage(),
             "held": HeldCorners(HELD_GAIN),
             "held_hand": None,
+            "transport": None,
+            "drop_tilt": 0.0,
+            "landing": None,
+            "released_by": None,
+            "slide": np.zeros(3),
+            "held_rot": None,
+            "keep_tilt": True,
         }
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -244,21 +307,36 @@ class ExpertPolicy:
             if t >= PHASE_TIME["turn"]:
                 self._next(memory, "transport", target)
         elif phase == "transport":
+            if memory["transport"] is None:
+                self._plan_transport(memory, obs, start)
+            path: TransportPath = memory["transport"]
             goal = dict(start)
-            goal["mount_tilt"] = self._drop_tilt(memory)
+            goal["mount_tilt"] = memory["drop_tilt"]
             target = _blend(start, goal, _smooth(t / PHASE_TIME["transport"]))
-            if t >= PHASE_TIME["transport"]:
-                self._next(memory, "release", target)
+            target.update(path.joints_at(self._path_length(t)))
         elif phase == "release":
             goal = dict(start)
             for j in HAND_JOINTS:
                 if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
                     goal[j] = 0.0
             goal["THJ5"] = GRASP_THUMB_RELEASE
+            # The hand slides along its palm plane meanwhile (controllers.transport.
+            # release_slide); the palm keeps its tilt until the object has landed when the tilt
+            # turns the landing face toward the palm (_keep_tilt), else it levels meanwhile.
+            if not memory["keep_tilt"]:
+                goal["mount_tilt"] = 0.0
+            for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
+                goal[j] = start[j] + float(d)
             target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
             if t >= PHASE_TIME["release"]:
                 self._next(memory, "settle", target)
         elif phase == "settle":
+            # The palm levels again (if it kept its tilt through the landing): tilted
+            # fingertips-up, it tipped a landed trapezoid back onto its leg (face 1), from where
+            # the roll overshot the target face.
+            goal = dict(start)
+            goal["mount_tilt"] = 0.0
+            target = _blend(start, goal, _smooth(t / PHASE_TIME["level"]))
             pos, _ = self._object_pose(obs)
             last = memory["last_com"]
             memory["last_com"] = pos
@@ -269,16 +347,34 @@ class ExpertPolicy:
                 self._next(memory, "roll", target)
         if phase in ("close", "lift", "turn", "transport"):
             scale = _smooth(t / PHASE_TIME["close"]) if phase == "close" else 1.0
-            target = self._grip(memory, obs, target, scale)
+            desired = None
+            if phase == "transport":
+                desired = memory["transport"].com_at(self._path_length(t))
+            hold = dict(target)
+            target = self._grip(memory, obs, target, scale, desired)
+            if phase == "transport" and self._release_now(memory, obs, t):
+                memory["keep_tilt"] = self._keep_tilt(memory)
+                self._next(memory, "release", hold)
         if phase == "roll":
             target = self._roll(memory, obs, start)
         memory["hold"] = target
         return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(target))
 
     def _grip(
-        self, memory: dict[str, Any], obs: FloatArray, target: dict[str, float], scale: float
+        self,
+        memory: dict[str, Any],
+        obs: FloatArray,
+        target: dict[str, float],
+        scale: float,
+        com_desired_hand: FloatArray | None = None,
     ) -> dict[str, float]:
-        """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp."""
+        """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp.
+
+        ``com_desired_hand`` is eq. 9's desired position ``u_bar`` in the hand frame (the
+        transport path's point); None holds the object where it is (``u_bar = u``). While
+        transporting, eq. 10's desired direction is the palm's inward normal and ``v`` the
+        outward normal of the face the object will land on (it should land flat).
+        """
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
         palm_pos, palm_rot = self.layout.palm_pose(obs)
@@ -287,13 +383,19 @@ class ExpertPolicy:
         pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
         memory["held_hand"] = (palm_rot.T @ (corners - palm_pos).T).T, palm_rot.T @ (com - palm_pos)
+        memory["held_rot"] = palm_rot.T @ rot
+        com_desired, v, v_desired = com, rot[:, 1], rot[:, 1]
+        if com_desired_hand is not None:
+            com_desired = palm_pos + palm_rot @ com_desired_hand
+            v = rot @ self._landing_normal(rot, palm_rot)
+            v_desired = -palm_rot[:, 1]
         torques = holding_torques(
             self.kin,
             memory["plan"],
             com,
-            com,
-            rot[:, 1],
-            rot[:, 1],
+            com_desired,
+            v,
+            v_desired,
             self.prism.mass,
             self.prism.friction,
             grip=self.grip_force * scale,
@@ -303,21 +405,104 @@ class ExpertPolicy:
             out[j] = out[j] + tau / self._kp[j]
         return out
 
-    def _drop_tilt(self, memory: dict[str, Any]) -> float:
-        """Palm tilt (rad; negative raises the fingertips) at which the released object,
-        falling straight down, lands with its centre of mass above the drop spot.
+    def _landing_normal(self, rot: FloatArray, palm_rot: FloatArray) -> FloatArray:
+        """Object-frame outward normal of the face turned most toward the palm."""
+        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
+        down = rot.T @ -palm_rot[:, 1]
+        return normals[int(np.argmax(normals @ down))]
 
-        The held object's lowest corner is ``gap`` above the palm and its centre of mass at
-        hand z ``z``; tilted by ``-a`` it falls ``gap`` along the palm normal and
-        ``gap * tan(a)`` toward the wrist, so ``tan(a) = (z - z_drop) / gap``, limited to
-        GRASP_DROP_TILT (never toward the fingertips).
+    def held_deviation(self, memory: dict[str, Any]) -> tuple[int, float]:
+        """The held object's landing face (the face turned most toward the palm) and the angle
+        (rad) about hand x by which the target face is turned past lying flat on the palm,
+        toward the next face (positive) or the one before (negative), from the filtered
+        vision estimate in the palm frame. (-1, 0.0) before any estimate."""
+        rot = memory["held_rot"]
+        if rot is None:
+            return -1, 0.0
+        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
+        face = int(np.argmax(normals @ (rot.T @ np.array([0.0, -1.0, 0.0]))))
+        alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
+        target = self.prism.resting_orientation(int(memory["palm"]["target"]))
+        return face, math.remainder(alpha - target, 2.0 * math.pi)
+
+    def _keep_tilt(self, memory: dict[str, Any]) -> bool:
+        """Whether the palm keeps its fingertips-up drop tilt through the landing.
+
+        Only when the held object lands on the target face or the next one and the target face
+        is turned toward the next face by more than KEEP_TILT_DEVIATION: the tilt then turns
+        it back onto the target face (the star, held about 30-35 deg turned, next to the apex
+        between the two faces). Held nearly flat or turned back (the trapezoid about +5 deg,
+        the 1 kg cube down to -14 deg) the tilt tipped the landed object back onto the face
+        before it, and the palm levels during the fall.
         """
-        if memory["held_hand"] is None:
-            return 0.0
+        face, deviation = self.held_deviation(memory)
+        target = int(memory["palm"]["target"])
+        near = face in (target, (target + 1) % self.prism.n_faces)
+        return near and deviation > KEEP_TILT_DEVIATION
+
+    def _path_length(self, t: float) -> float:
+        """Length (m) along the transport path the desired centre of mass has reached at ``t``."""
+        return TRANSPORT_SPEED * t
+
+    def _plan_transport(
+        self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]
+    ) -> None:
+        """The transport path (:func:`controllers.transport.plan_transport`) from where the
+        grasp holds the object to the drop location, and the palm tilt at the release.
+
+        The drop location is the drop spot's hand (x, z) at the holding height. The grasp's
+        fingertip targets (the tight grasp, inside the faces) are carried along with the
+        object. Where the fingers' workspace ends the path short, the palm tilts fingertips-up
+        so that the object, falling straight down from the path's end, lands nearer the
+        spot (:meth:`_drop_tilt`).
+        """
+        blocks = self.layout.blocks
+        self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
+        plan: GraspPlan = memory["plan"]
+        fingers = {j: start[j] for f in plan.points for j in FINGER_JOINTS[f]}
+        self.kin.set_named(fingers)
+        palm_pos, palm_rot = self.kin.palm_pose()
+        tips = {f: palm_rot.T @ (self.kin.tip(f) - palm_pos) for f in plan.points}
         corners, com = memory["held_hand"]
+        goal = np.array([self.drop_spot[0], com[1], self.drop_spot[1]])
+        path = plan_transport(self.kin, tips, fingers, com, goal)
+        memory["transport"] = path
+        memory["drop_tilt"] = self._drop_tilt(corners, com, path.end)
+
+    def _drop_tilt(self, corners: FloatArray, com: FloatArray, end: FloatArray) -> float:
+        """Palm tilt (rad; negative raises the fingertips) at which the object, released at
+        the transport path's end and falling straight down, lands with its centre of mass
+        above the drop spot.
+
+        The held object's lowest corner is ``gap`` above the palm; tilted by ``-a`` it falls
+        ``gap`` along the palm normal and ``gap * tan(a)`` toward the wrist, so
+        ``tan(a) = (z_end - z_drop) / gap``, limited to GRASP_DROP_TILT (never toward the
+        fingertips).
+        """
         gap = max(float(np.min(corners[:, 1])), 1e-3)
-        shift = float(com[2]) - self.drop_spot[1]
+        shift = float(end[2]) - self.drop_spot[1]
         return -min(max(math.atan2(shift, gap), 0.0), GRASP_DROP_TILT)
+
+    def _release_now(self, memory: dict[str, Any], obs: FloatArray, t: float) -> bool:
+        """The release test of the transport: the object's predicted landing (vision estimate,
+        falling straight down from where it is held now) is within TRANSPORT_DROP_TOLERANCE
+        of the drop spot, or the time-out: TRANSPORT_TIMEOUT after the path and the tilt.
+        """
+        corners, com = memory["held_hand"]
+        _, palm_rot = self.layout.palm_pose(obs)
+        gap = max(float(np.min(corners[:, 1])), 0.0)
+        landing = landing_point(com, gap, palm_rot.T @ np.array([0.0, 0.0, -1.0]))
+        memory["landing"] = landing
+        if reached_drop(landing, self.drop_spot, TRANSPORT_DROP_TOLERANCE):
+            memory["released_by"] = "reached"
+            return True
+        path: TransportPath = memory["transport"]
+        done = max(path.length / TRANSPORT_SPEED, PHASE_TIME["transport"])
+        if t >= done + TRANSPORT_TIMEOUT:
+            memory["released_by"] = "timeout"
+            memory["slide"] = palm_rot @ release_slide(landing, self.drop_spot)
+            return True
+        return False
 
     def _settled(self, memory: dict[str, Any], tracker: Any, target: int) -> bool:
         """Whether the object has rested on the target face for SETTLED_TIME (vision only).
