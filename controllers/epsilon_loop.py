@@ -20,8 +20,8 @@ makes eqs. 1-3 predict the expert's next apex:
    of the passed cycles alone planned intermediate tilts that stopped short on every face.
 3. Take the median per face of the samples of all rounds so far, pooled over the faces with
    the same cycle geometry (:func:`alike_faces`; faces without a sample keep their value), and
-   repeat. Each episode of the calibration has its own seed (round and
-   starting face), so that a symmetric prism's starting faces are not one episode repeated.
+   repeat. Each episode of the calibration has its own seed (round and starting face), so
+   that a symmetric prism's starting faces are not one episode repeated.
 
 It uses only what the expert sees (observations and the prior): no simulator state. The
 result is cached per object and setting.
