@@ -204,11 +204,18 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     ),
     "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
     "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
+    # The full expert rolls with PalmExpert's calibrated epsilon too (of the same prior).
     "expert-grasp": ControllerSpec(
-        _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
+        _full_expert(True),
+        "ExpertPolicy: grasp, turn, release, roll, finger corrections",
+        _check_calibration,
+        _prepare_calibrated,
     ),
     "expert-grasp-nocorr": ControllerSpec(
-        _full_expert(False), "ExpertPolicy with the finger corrections switched off"
+        _full_expert(False),
+        "ExpertPolicy with the finger corrections switched off",
+        _check_calibration,
+        _prepare_calibrated,
     ),
 }
 

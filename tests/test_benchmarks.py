@@ -301,3 +301,22 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
         expected.append(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
         env.close()
     assert asked == expected  # not the randomised cell, nor the one the env refuses
+
+
+def test_preparing_the_full_expert_calibrates_the_prior_its_palm_expert_rolls(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import benchmarks.grid as grid_module
+    from benchmarks.evaluate import make_env
+
+    asked: list[Any] = []
+    monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
+    cell = Cell.make(
+        "expert-grasp", "GraspRoll-v0", prism="star", mass=1.0, rough_faces=0.001, end_tilt=0.1
+    )
+    nocorr = Cell.make("expert-grasp-nocorr", "GraspRoll-v0", **dict(cell.kwargs))
+    grid_module.prepare_controllers([cell, nocorr])
+    env = make_env(cell)
+    prior = env.unwrapped.prior.prism  # type: ignore[attr-defined]
+    env.close()
+    assert asked == [prior, prior]  # the smooth prior, not the rough simulated object
