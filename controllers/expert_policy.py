@@ -178,6 +178,8 @@ class ExpertPolicy:
         base = env.unwrapped
         self.prior = base.prior
         self.prism = self.prior.prism
+        #: Object-frame outward normals of the faces (rolling order).
+        self._normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
         self.dt = float(base.dt)
         self.corrections = corrections
         self.layout = ObservationLayout(len(self.prior.tracked_corners))
@@ -405,11 +407,14 @@ class ExpertPolicy:
             out[j] = out[j] + tau / self._kp[j]
         return out
 
+    def _face_toward(self, rot: FloatArray, into_palm: FloatArray) -> int:
+        """The face of an object of orientation ``rot`` turned most along ``into_palm`` (the
+        palm's inward normal, in the frame ``rot`` is given in): the face it would land on."""
+        return int(np.argmax(self._normals @ (rot.T @ into_palm)))
+
     def _landing_normal(self, rot: FloatArray, palm_rot: FloatArray) -> FloatArray:
         """Object-frame outward normal of the face turned most toward the palm."""
-        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
-        down = rot.T @ -palm_rot[:, 1]
-        return normals[int(np.argmax(normals @ down))]
+        return self._normals[self._face_toward(rot, -palm_rot[:, 1])]
 
     def held_deviation(self, memory: dict[str, Any]) -> tuple[int, float]:
         """The held object's landing face (the face turned most toward the palm) and the angle
@@ -419,8 +424,7 @@ class ExpertPolicy:
         rot = memory["held_rot"]
         if rot is None:
             return -1, 0.0
-        normals = np.array([[0.0, f.normal[0], f.normal[1]] for f in self.prism.faces])
-        face = int(np.argmax(normals @ (rot.T @ np.array([0.0, -1.0, 0.0]))))
+        face = self._face_toward(rot, np.array([0.0, -1.0, 0.0]))  # rot: in the palm frame
         alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
         target = self.prism.resting_orientation(int(memory["palm"]["target"]))
         return face, math.remainder(alpha - target, 2.0 * math.pi)
