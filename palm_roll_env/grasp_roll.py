@@ -98,7 +98,8 @@ class GraspRollEnv(RollEnv):
         self.sim.set_object_pose(pos, rot)
 
     def _task_failure(self) -> bool:
-        on_table, on_floor = self.sim.object_touches_world()
-        far = self.sim.com_distance() > self.off_hand_distance
-        late = on_table and self.sim.data.time > TABLE_TIME_LIMIT
+        sim = self.sim
+        on_table, on_floor = sim.object_touches_world()
+        far = sim.com_distance() > self.off_hand_distance
+        late = on_table and sim.data.time > TABLE_TIME_LIMIT
         return on_floor or far or late

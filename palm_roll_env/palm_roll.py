@@ -138,11 +138,13 @@ class PalmRollEnv(RollEnv):
 
     ## Information
 
-    True state for evaluation: ``object_pos``, ``object_quat`` (w, x, y, z), ``object_velocity``
-    (linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
-    (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (resting on the hand as in success 1), ``at_rest``, ``dropped``,
-    ``sim_unstable``, ``is_success``, ``time`` (s), ``perturbation_force`` (N, world; zeros
-    without ``perturbation``), and the reward terms.
+    True state for evaluation: ``object_pos``, ``object_quat`` (w, x, y, z; MuJoCo's body
+    quaternion, continuous along the episode), ``object_velocity`` (of the centre of mass:
+    linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
+    (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (resting on the hand as in
+    success 1), ``at_rest``, ``dropped``, ``sim_unstable``, ``is_success``, ``time`` (s),
+    ``perturbation_force`` (N, world; zeros without ``perturbation``), and the reward terms.
+    Every array of the observation and the info is the caller's own, new at every step.
 
     ## Arguments
 

@@ -71,8 +71,6 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
 _DIVERGENCE_INDEX = tuple(int(w) for w in _DIVERGENCE_WARNINGS)
-#: NumPy's arctan2, not math.atan2: the reward's angle as the array formula rounds it.
-_arctan2 = np.arctan2
 #: The mount tilt actuator's index among the env's actuators.
 _TILT = ARM_JOINTS.index("mount_tilt")
 _SLIDE_X = ARM_JOINTS.index("mount_x")
@@ -305,7 +303,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         data = sim.data
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._warning_number = data.warning.number
-        self._qpos_zeros = np.zeros(sim.model.nq)
         self._qvel_zeros = np.zeros(sim.model.nv)
         self._hand_qpos = as_index(sim.hand_qpos)
         self._hand_qvel = as_index(sim.hand_qvel)
@@ -330,16 +327,20 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
         self._tilt_mid = float(self._ctrl_mid[_TILT])
         self._full = self.action_mode == "full"
+        self._action_shape = self.action_space.shape
         #: The prism whose inertia _inertia_rows holds (upper triangle, object frame).
         self._inertia_of: PrismSpec | None = None
         self._inertia_rows = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         self._object_mass = 0.0
-        self._model, self._data = sim.model, data
-        self._object_body = sim.object_body
+        self._data = data
         self._tilt_half = float(self._ctrl_half[_TILT])
-        #: Flat 9-vectors of the palm's and the object's orientation (for mju_mat2Quat).
+        #: The palm's orientation as a flat 9-vector and its quaternion (by mju_mat2Quat, every
+        #: observation; concatenate copies it into the observation).
         self._palm_xmat = data.site_xmat[sim.palm_site]
+        self._palm_quat = np.zeros(4)
+        #: The object's orientation: as a flat 9-vector, and MuJoCo's quaternion of it.
         self._object_xmat = data.xmat[sim.object_body]
+        self._object_xquat = data.xquat[sim.object_body]
         indices = (self._hand_qpos, self._hand_qvel, self._arm_qpos)
         #: The joint blocks of the observation, as views when their indices are consecutive.
         self._joint_views = (
@@ -348,16 +349,19 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             else None
         )
         self._pose_estimator = PoseEstimator(self.sensor.model_points)
-        #: The palm's quaternion, written by mju_mat2Quat every observation (copied into it).
-        self._palm_quat = np.zeros(4)
         #: The obs dict _get_obs made last and its achieved goal as floats.
         self._achieved_of: dict[str, NDArray[np.float64]] | None = None
         self._achieved = (1.0, 0.0)
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
-        #: MuJoCo's (angular, linear) object velocity, written by mj_objectVelocity.
-        self._velocity = np.zeros(6)
-        self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
+        # MuJoCo's velocity of the object (angular, then linear), expressed at the centre of
+        # mass of the object's subtree: the object is a body of its own (a free joint, no
+        # children), so that is its own centre of mass (to rounding, ~1e-17 m), and cvel is
+        # what mj_objectVelocity gives for it (to ~1e-15), without a call into the bindings.
+        model, body = sim.model, sim.object_body
+        if model.body_rootid[body] != body or np.any(model.body_parentid[body + 1 :] == body):
+            raise RuntimeError("the scene's object must be a root body without children")
+        self._object_cvel = data.cvel[body]
         cls = type(self)
         # The step takes the reward from the info's terms unless a subclass changes the rule.
         self._plain_reward = (
@@ -472,22 +476,20 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         info = self._get_info(obs, unstable=False, dropped=False)
         if self.render_mode == "human":
             self.render()
-        return self._copy_obs(obs), info
+        return obs, info
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
         if self._last_obs is None:
             raise RuntimeError("call reset() before step()")
-        shape = self.action_space.shape
+        shape = self._action_shape
         if type(action) is np.ndarray and action.shape == shape:
             a = action  # _apply_action reads it and never writes to it
         else:
             a = np.asarray(action, dtype=np.float64).reshape(-1)
             if a.shape != shape:
-                raise ValueError(
-                    f"action has shape {a.shape}; this environment takes {self.action_space.shape}"
-                )
+                raise ValueError(f"action has shape {a.shape}; this environment takes {shape}")
         self._apply_action(a)
         sim = self.sim
         if self._perturber is not None:
@@ -500,7 +502,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sim.begin_readout()
         try:
             if unstable:
-                obs = self._last_obs
+                obs = self._copy_obs(self._last_obs)
             else:
                 obs = self._get_obs()
                 self._last_obs = obs
@@ -514,17 +516,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
             self.render()
-        return (
-            {
-                "observation": obs["observation"].copy(),
-                "achieved_goal": obs["achieved_goal"].copy(),
-                "desired_goal": obs["desired_goal"].copy(),
-            },
-            reward,
-            bool(unstable or dropped or info["is_success"]),
-            False,
-            info,
-        )
+        return obs, reward, bool(unstable or dropped or info["is_success"]), False, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
         """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0); ``a`` is kept.
@@ -535,14 +527,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         """
         tilt_step = self._tilt_step
         if self._full:
+            values = self._to_ctrl_order(a.tolist())
+            # Within [-1, 1] and no NaN (a NaN makes the sum NaN): no entry needs clipping.
+            total = sum(values)
+            if total != total or min(values) < -1.0 or max(values) > 1.0:
+                values = [0.0 if x != x else (1.0 if x > 1.0 else max(x, -1.0)) for x in values]
             ctrl = [
-                (0.0 if x != x else (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))) * h + m
-                for x, h, m in zip(
-                    self._to_ctrl_order(a.tolist()),
-                    self._half_ctrl_order,
-                    self._mid_ctrl_order,
-                    strict=True,
-                )
+                x * h + m
+                for x, h, m in zip(values, self._half_ctrl_order, self._mid_ctrl_order, strict=True)
             ]
             slot = self._tilt_slot
             change = ctrl[slot] - self._tilt_target
@@ -591,8 +583,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         vision, values = sensor._measure_values(
             obj, obj_pos, self.np_random if sensor.noise_std else None
         )
-        palm_quat = self._palm_quat  # concatenate copies it into the observation
-        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision, values)
@@ -605,16 +595,18 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self._qvel[self._hand_qvel],
                 self._qpos[self._arm_qpos],
             )
+        palm_quat = self._palm_quat  # concatenate copies it into the observation
+        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         observation = np.concatenate(
             (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
         )
         achieved = (math.cos(angle), math.sin(angle))
-        # The desired goal is the env's own array: the obs dicts the env keeps are never
-        # handed out (step and reset return copies).
+        # Fresh arrays, handed out as they are: the env keeps this dict only to return a copy
+        # of it should the next step diverge.
         obs = {
             "observation": observation,
             "achieved_goal": np.array(achieved),
-            "desired_goal": self._desired_goal,
+            "desired_goal": self._desired_goal.copy(),
         }
         # The achieved goal as floats, for the reward terms of the info of this obs.
         self._achieved_of, self._achieved = obs, achieved
@@ -651,7 +643,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         desired = np.asarray(desired_goal, dtype=np.float64)
         cos = np.sum(achieved * desired, axis=-1)
         sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        distance = np.abs(np.arctan2(sin, cos))
+        # One goal pair: math.atan2, as the step computes it (NumPy's vectorised arctan2 may
+        # differ from it in the last bit on some CPUs, and costs a ufunc call per step).
+        single = achieved.ndim == 1
+        distance = (
+            abs(math.atan2(float(sin), float(cos))) if single else np.abs(np.arctan2(sin, cos))
+        )
         if isinstance(info, Mapping):
             dropped = np.asarray(bool(info.get("dropped", False)))
             at_rest = np.asarray(bool(info.get("at_rest", False)))
@@ -663,7 +660,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & at_rest & ~dropped),
             "reward_drop": -DROP_PENALTY * dropped,
         }
-        if achieved.ndim == 1:
+        if single:
             return {key: float(value) for key, value in terms.items()}
         return terms
 
@@ -674,13 +671,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
         palm, _, obj, obj_pos = sim._frame_floats()
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, self._object_xmat)
-        raw = self._velocity
-        mujoco.mj_objectVelocity(
-            self._model, self._data, self._body_type, self._object_body, raw, 0
-        )
-        w0, w1, w2, v0, v1, v2 = raw.tolist()  # MuJoCo's order: angular, then linear
+        quat = self._object_xquat.copy()  # MuJoCo's own, from which xmat was made
+        w0, w1, w2, v0, v1, v2 = self._object_cvel.tolist()  # angular, then linear
         velocity = np.array([v0, v1, v2, w0, w1, w2])
         speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
@@ -701,10 +693,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
         pos = sim._object_pos.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
-        # finite arrays as they are, so testing a sum is enough (obj_pos: pos, as floats).
-        if unstable or not (
-            math.isfinite(energy) and math.isfinite(sum(obj_pos) + sum(quat.tolist()))
-        ):
+        # finite arrays as they are, so testing a sum is enough (obj_pos: pos, as floats; the
+        # quaternion is finite when the rotation it comes from, obj, is).
+        if unstable or not (math.isfinite(energy) and math.isfinite(sum(obj_pos) + sum(obj))):
             pos, quat, velocity = np.nan_to_num(pos), np.nan_to_num(quat), np.nan_to_num(velocity)
         info: dict[str, Any] = {
             "object_pos": pos,
@@ -724,11 +715,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         }
         if self._plain_reward:
             # reward_terms of this one goal pair in floats: the same operations in the same
-            # order as the array version, hence the same numbers (np.arctan2, not math.atan2,
-            # which may round differently), so that compute_reward reproduces the reward.
+            # order, hence the same numbers, so that compute_reward reproduces the reward.
             a0, a1 = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
             d0, d1 = self._desired
-            distance = abs(float(_arctan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1)))
+            distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
             info["reward_distance"] = -DISTANCE_WEIGHT * distance / math.pi
             info["reward_success"] = SUCCESS_BONUS * (
                 (distance < GOAL_TOLERANCE) and at_rest and not dropped
@@ -776,7 +766,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     def _diverged(self) -> bool:
         """Whether MuJoCo warned of divergence since the last check, or the state is not finite.
 
-        Checked once per env step, after all of its physics steps.
+        Checked once per env step, after all of its physics steps. MuJoCo checks qpos, qvel
+        and qacc itself at the start of every physics step (the warnings); what it has not
+        checked is the last step's integration, whose qpos is finite when qvel is (the qpos
+        it started from was checked), so testing qvel is enough.
         """
         numbers = self._warning_number.tolist()  # _divergence_count, inline
         i, j, k = _DIVERGENCE_INDEX
@@ -784,9 +777,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         diverged = count > self._warnings_seen
         self._warnings_seen = count
         # x . 0 is NaN exactly when some x is NaN or infinite.
-        return diverged or math.isnan(
-            self._qpos.dot(self._qpos_zeros) + self._qvel.dot(self._qvel_zeros)
-        )
+        return diverged or math.isnan(self._qvel.dot(self._qvel_zeros))
 
     # --- rendering -------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:

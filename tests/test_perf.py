@@ -49,6 +49,13 @@ def test_perf_command_writes_json_with_the_documented_keys(tmp_path: Path) -> No
     assert env["same_trajectory"] is True  # the raw replay is the env's own trajectory
     assert env["frame_skip"] == 10
     assert env["raw_physics_steps_per_s"] > 0 and env["make_ratio"] > 0
+    # The workload is cut into episodes of at most episode_steps, each replayed three ways
+    # back to back in every round; the ratio is the median of those replays.
+    assert env["episode_steps"] == PerfConfig.quick().episode_steps
+    assert env["episodes"] >= env["env_steps"] / env["episode_steps"]
+    assert env["pairs"] == env["episodes"] * env["rounds"]
+    q25, q50, q75 = env["unwrapped_ratio_quartiles"]
+    assert q25 <= q50 <= q75 and q50 == pytest.approx(env["unwrapped_ratio"])
     expert = result["expert"]
     assert {"predict_us_median", "predict_us_p95", "predict_overhead"} <= set(expert)
     assert "available" in result["force_distribution"]
@@ -179,6 +186,39 @@ def test_the_step_reuses_no_array_it_returns() -> None:
         assert not np.shares_memory(obs[key], obs2[key])
     assert not np.shares_memory(info2["object_pos"], info3["object_pos"])
     assert not np.shares_memory(info2["object_velocity"], info3["object_velocity"])
+    env.close()
+
+
+def test_a_mutated_observation_does_not_change_the_one_returned_after_a_divergence() -> None:
+    env = gym.make("PalmRoll-v0")
+    env.reset(seed=0)
+    obs, *_ = env.step(env.unwrapped.tilt_action(0.0))
+    kept = {key: value.copy() for key, value in obs.items()}
+    for value in obs.values():
+        value[:] = 7.0  # the caller's arrays are its own ...
+    env.unwrapped.sim.data.qvel[:] = np.nan
+    again, _, terminated, _, info = env.step(env.unwrapped.tilt_action(0.0))
+    assert terminated and info["sim_unstable"]
+    for key in kept:  # ... but the env kept what it returned, and returns a copy of it
+        np.testing.assert_array_equal(again[key], obs[key])
+        assert not np.shares_memory(again[key], obs[key])
+    env.close()
+
+
+def test_the_infos_true_velocity_and_quaternion_are_mujocos() -> None:
+    env = gym.make("PalmRoll-v0", com_offset=(0.004, -0.003, 0.002))
+    env.reset(seed=1)
+    sim = env.unwrapped.sim
+    for _ in range(40):  # tip the cube over (an offset centre of mass, a moving object)
+        _, _, terminated, truncated, info = env.step(env.unwrapped.tilt_action(0.9))
+        assert not (terminated or truncated)
+        # cvel at the object's own centre of mass, against mj_objectVelocity (angular first).
+        expected = sim.object_velocity()
+        np.testing.assert_allclose(info["object_velocity"], expected, rtol=0, atol=1e-12)
+        # The quaternion is the body's, the rotation of its xmat (up to the sign).
+        rot = Rotation.from_quat(info["object_quat"], scalar_first=True).as_matrix()
+        np.testing.assert_allclose(rot, sim.object_pose()[1], rtol=0, atol=1e-12)
+    assert np.abs(info["object_velocity"]).max() > 1e-3  # the check saw a moving object
     env.close()
 
 
