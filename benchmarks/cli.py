@@ -131,6 +131,9 @@ def _build_parser() -> _Parser:
     perf.add_argument("--out", type=Path, default=Path("perf.json"), metavar="FILE")
     perf.add_argument("--quick", action="store_true", help="a tiny run (seconds), no figures")
     perf.add_argument("--steps", type=count, metavar="N", help="env steps per round (1500)")
+    perf.add_argument(
+        "--episode-steps", type=count, metavar="N", help="longest workload episode (100)"
+    )
     perf.add_argument("--repeats", type=count, metavar="N", help="interleaved rounds (7)")
     perf.add_argument(
         "--envs", nargs="+", metavar="ID", help="environments (PalmRoll-v0 GraspRoll-v0)"
@@ -268,6 +271,7 @@ def _perf(args: argparse.Namespace) -> None:
         name: getattr(args, name)
         for name in (
             "steps",
+            "episode_steps",
             "repeats",
             "vector_steps",
             "controller",

@@ -17,8 +17,11 @@
 * **the evaluation grid**: episodes per second with 1 and 2 worker processes.
 
 Rates swing with whatever else the machine runs; ratios measured side by side do not, so
-every comparison is made within one round (raw, unwrapped and ``make`` back to back, their
-order rotated from round to round) and the median over rounds is reported. The one-process
+every comparison is made within one episode of the workload (at most ``episode_steps``
+steps, a few tenths of a second): raw, unwrapped and ``make`` replay it back to back, their
+order rotated from episode to episode and round to round, and the median of these
+per-episode ratios over all episodes and rounds is reported (a disturbance of the machine
+spoils the few episodes it falls on, not a whole round). The one-process
 measurements (physics, env, expert) use this thread's CPU time by default (``clock="cpu"``:
 time spent descheduled by other processes does not count; ``"wall"`` for wall-clock time); the
 vector envs and the grid, which span processes, use wall-clock time. Only the steps are timed:
@@ -97,6 +100,7 @@ class PerfConfig:
 
     envs: tuple[str, ...] = ("PalmRoll-v0", "GraspRoll-v0")
     steps: int = 1500
+    episode_steps: int = 100
     repeats: int = 7
     vector_env: str = "PalmRoll-v0"
     vector_steps: int = 600
@@ -123,6 +127,7 @@ class PerfConfig:
         """A tiny run (seconds): for tests and a first look, not for figures."""
         sizes: dict[str, Any] = dict(
             steps=40,
+            episode_steps=20,
             repeats=1,
             vector_steps=10,
             expert_episodes=1,
@@ -167,7 +172,10 @@ def _env_kwargs(env_id: str) -> dict[str, Any]:
 
 
 def _record(env_id: str, config: PerfConfig) -> tuple[gym.Env[Any, Any], list[_Episode]]:
-    """Play the workload once through ``gymnasium.make``; its episodes, to replay."""
+    """Play the workload once through ``gymnasium.make``; its episodes, to replay.
+
+    Each episode ends where the env ends it or after ``config.episode_steps`` steps.
+    """
     env = gym.make(env_id, **_env_kwargs(env_id))
     base = env.unwrapped
     act = _policy_for(env_id, config, env)
@@ -185,7 +193,8 @@ def _record(env_id: str, config: PerfConfig) -> tuple[gym.Env[Any, Any], list[_E
             obs, _, terminated, truncated, _ = env.step(action)
             episode.actions.append(action)
             episode.ctrls.append(data.ctrl.copy())
-            done, first = terminated or truncated, False
+            first = False
+            done = terminated or truncated or len(episode.actions) >= config.episode_steps
             total += 1
         episode.final_qpos = data.qpos.copy()
         episodes.append(episode)
@@ -242,8 +251,18 @@ def _median(values: Sequence[float]) -> float:
     return float(statistics.median(values))
 
 
+def _quartiles(values: Sequence[float]) -> list[float]:
+    """The 25th, 50th and 75th percentiles."""
+    return [float(q) for q in np.percentile(values, [25, 50, 75])]
+
+
 def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
-    """Raw physics, unwrapped and ``gymnasium.make`` rates of one environment, side by side."""
+    """Raw physics, unwrapped and ``gymnasium.make`` rates of one environment, side by side.
+
+    Ratios and overheads are medians over every (episode, round) of the three replays of that
+    episode back to back; rates are medians over rounds of the round's summed times, and
+    ``*_ratio_of_round_totals`` the ratio of those sums (the coarser estimate).
+    """
     env, episodes = _record(env_id, config)
     base = env.unwrapped
     model = base.sim.model  # type: ignore[attr-defined]
@@ -252,37 +271,48 @@ def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
     physics = steps * nstep
     clock = config.timer
     raw_data = mujoco.MjData(model)
-    runners: dict[str, Callable[[], tuple[float, bool]]] = {
-        "raw": lambda: _time_raw(model, episodes, nstep, clock, raw_data),
-        "unwrapped": lambda: _time_env(base, episodes, clock),
-        "make": lambda: _time_env(env, episodes, clock),
+    runners: dict[str, Callable[[_Episode], tuple[float, bool]]] = {
+        "raw": lambda e: _time_raw(model, [e], nstep, clock, raw_data),
+        "unwrapped": lambda e: _time_env(base, [e], clock),
+        "make": lambda e: _time_env(env, [e], clock),
     }
-    rounds: list[dict[str, float]] = []
-    same = True
     names = list(runners)
+    envs = ("unwrapped", "make")
+    totals: list[dict[str, float]] = []  # per round, for the rates
+    ratios: dict[str, list[float]] = {name: [] for name in envs}  # per episode and round
+    overheads: dict[str, list[float]] = {name: [] for name in envs}
+    same = True
     for r in range(config.repeats):
-        seconds: dict[str, float] = {}
-        for name in names[r % 3 :] + names[: r % 3]:
-            seconds[name], ok = runners[name]()
-            same = same and ok
-        rounds.append(seconds)
+        total = dict.fromkeys(names, 0.0)
+        for i, episode in enumerate(episodes):
+            k = (r + i) % 3
+            seconds: dict[str, float] = {}
+            for name in names[k:] + names[:k]:
+                seconds[name], ok = runners[name](episode)
+                same = same and ok
+                total[name] += seconds[name]
+            for name in envs:
+                ratios[name].append(seconds["raw"] / seconds[name])
+                extra = seconds[name] - seconds["raw"]
+                overheads[name].append(extra / len(episode.actions) * 1e6)
+        totals.append(total)
     env.close()
-    rate = {name: _median([physics / s[name] for s in rounds]) for name in names}
-    ratio = {name: _median([s["raw"] / s[name] for s in rounds]) for name in ("unwrapped", "make")}
+    rate = {name: _median([physics / t[name] for t in totals]) for name in names}
+    ratio = {name: _median(ratios[name]) for name in envs}
+    pooled = {name: _median([t["raw"] / t[name] for t in totals]) for name in envs}
     timestep = float(model.opt.timestep)
-    overhead = {
-        name: _median([(s[name] - s["raw"]) / steps * 1e6 for s in rounds])
-        for name in ("unwrapped", "make")
-    }
+    overhead = {name: _median(overheads[name]) for name in envs}
     return {
         "workload": f"{config.controller} (seeded episodes)"
         if env_id.endswith("PalmRoll-v0")
         else "seeded uniform random actions",
         "env_steps": steps,
         "episodes": len(episodes),
+        "episode_steps": config.episode_steps,
         "frame_skip": nstep,
         "timestep": timestep,
         "rounds": config.repeats,
+        "pairs": len(ratios["unwrapped"]),
         "clock": config.clock,
         "same_trajectory": same,
         "raw_physics_steps_per_s": rate["raw"],
@@ -292,6 +322,10 @@ def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
         "make_env_steps_per_s": rate["make"] / nstep,
         "unwrapped_ratio": ratio["unwrapped"],
         "make_ratio": ratio["make"],
+        "unwrapped_ratio_quartiles": _quartiles(ratios["unwrapped"]),
+        "make_ratio_quartiles": _quartiles(ratios["make"]),
+        "unwrapped_ratio_of_round_totals": pooled["unwrapped"],
+        "make_ratio_of_round_totals": pooled["make"],
         "unwrapped_overhead_us_per_step": overhead["unwrapped"],
         "make_overhead_us_per_step": overhead["make"],
         "real_time_factor_raw": rate["raw"] * timestep,
@@ -552,8 +586,9 @@ def format_report(result: dict[str, Any]) -> str:
             )
             lines.append(
                 f"{'':14s} {'ratio to raw':>16s} {'1.000':>9s} {e['unwrapped_ratio']:>10.3f} "
-                f"{e['make_ratio']:>9.3f}   ({e['env_steps']} steps, {e['workload']}, "
-                f"median of {e['rounds']}, {e['clock']} time)"
+                f"{e['make_ratio']:>9.3f}   ({e['env_steps']} steps in episodes of <= "
+                f"{e['episode_steps']}, {e['workload']}; median of {e['pairs']} episode replays "
+                f"in {e['rounds']} rounds, {e['clock']} time)"
             )
     vector = result.get("vector")
     if vector:
