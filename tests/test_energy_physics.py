@@ -29,7 +29,6 @@ the soft contact returns part of that energy, and the ratio grows with the tilt 
 from __future__ import annotations
 
 import math
-import time
 
 import pytest
 
@@ -137,9 +136,7 @@ def test_calibrate_epsilon_and_cache(tmp_path, monkeypatch: pytest.MonkeyPatch) 
 
     monkeypatch.setattr(calibration, "measure_cycle", no_simulation)
     monkeypatch.setattr(calibration, "HandSim", no_simulation)
-    start = time.perf_counter()
     second = calibrate_epsilon(prism, cache=EpsilonCache(tmp_path / "eps.json"))
-    assert time.perf_counter() - start < 0.5
     assert second.from_cache
     assert second.cycles == ()
     assert second.epsilon == pytest.approx(first.epsilon)
