@@ -27,6 +27,7 @@ from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.constants import ARM_JOINTS, CAMERAS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
+from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
@@ -334,10 +335,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._object_mass = 0.0
         self._data = data
         self._tilt_half = float(self._ctrl_half[_TILT])
-        #: The palm's orientation as a flat 9-vector and its quaternion (by mju_mat2Quat, every
-        #: observation; concatenate copies it into the observation).
-        self._palm_xmat = data.site_xmat[sim.palm_site]
-        self._palm_quat = np.zeros(4)
         #: The object's orientation: as a flat 9-vector, and MuJoCo's quaternion of it.
         self._object_xmat = data.xmat[sim.object_body]
         self._object_xquat = data.xquat[sim.object_body]
@@ -595,8 +592,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self._qvel[self._hand_qvel],
                 self._qpos[self._arm_qpos],
             )
-        palm_quat = self._palm_quat  # concatenate copies it into the observation
-        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
+        palm_quat = matrix_to_quaternion(palm)
         observation = np.concatenate(
             (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
         )

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -22,6 +23,7 @@ from benchmarks.perf import (
 )
 from controllers.cycle_tracking import rotation_vector
 from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.vision import PoseEstimator, estimate_pose
 
 ENV_KEYS = {
@@ -166,6 +168,24 @@ def test_rotation_vector_is_bit_for_bit_scipys() -> None:
             matrix = matrix + rng.normal(size=(3, 3)) * 1e-8  # SciPy re-orthogonalises
         expected = Rotation.from_matrix(matrix).as_rotvec()
         assert rotation_vector(matrix).tobytes() == expected.tobytes()
+
+
+def test_matrix_to_quaternion_is_bit_for_bit_mujocos_in_every_branch() -> None:
+    quats = np.random.default_rng(4).normal(size=(4000, 4))
+    # Each of w, x, y, z in turn the largest: every branch of mju_mat2Quat.
+    quats[:1000, 0] += 3.0
+    quats[1000:2000, 1] += 3.0
+    quats[2000:3000, 2] += 3.0
+    quats[3000:, 3] += 3.0
+    branches = set()
+    expected, mat = np.empty(4), np.empty(9)
+    for q in quats / np.linalg.norm(quats, axis=1, keepdims=True):
+        mujoco.mju_quat2Mat(mat, q)
+        mujoco.mju_mat2Quat(expected, mat)
+        got = matrix_to_quaternion(mat.tolist())
+        assert got == tuple(expected.tolist())
+        branches.add(int(np.argmax(np.abs(got))))
+    assert branches == {0, 1, 2, 3}
 
 
 def test_the_observation_layout_is_unchanged() -> None:
