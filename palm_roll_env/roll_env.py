@@ -335,9 +335,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._object_mass = 0.0
         self._data = data
         self._tilt_half = float(self._ctrl_half[_TILT])
-        #: The object's orientation: as a flat 9-vector, and MuJoCo's quaternion of it.
-        self._object_xmat = data.xmat[sim.object_body]
-        self._object_xquat = data.xquat[sim.object_body]
         indices = (self._hand_qpos, self._hand_qvel, self._arm_qpos)
         #: The joint blocks of the observation, as views when their indices are consecutive.
         self._joint_views = (
@@ -351,14 +348,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._achieved = (1.0, 0.0)
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
-        # MuJoCo's velocity of the object (angular, then linear), expressed at the centre of
-        # mass of the object's subtree: the object is a body of its own (a free joint, no
-        # children), so that is its own centre of mass (to rounding, ~1e-17 m), and cvel is
-        # what mj_objectVelocity gives for it (to ~1e-15), without a call into the bindings.
-        model, body = sim.model, sim.object_body
-        if model.body_rootid[body] != body or np.any(model.body_parentid[body + 1 :] == body):
-            raise RuntimeError("the scene's object must be a root body without children")
-        self._object_cvel = data.cvel[body]
         cls = type(self)
         # The step takes the reward from the info's terms unless a subclass changes the rule.
         self._plain_reward = (
@@ -667,8 +656,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
         palm, _, obj, obj_pos = sim._frame_floats()
-        quat = self._object_xquat.copy()  # MuJoCo's own, from which xmat was made
-        w0, w1, w2, v0, v1, v2 = self._object_cvel.tolist()  # angular, then linear
+        quat = sim._object_xquat.copy()  # MuJoCo's own, from which xmat was made
+        w0, w1, w2, v0, v1, v2 = sim._object_cvel.tolist()  # angular, then linear
         velocity = np.array([v0, v1, v2, w0, w1, w2])
         speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
@@ -743,7 +732,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
             self._object_mass = prism.mass
         if rot is None:
-            rot = self._object_xmat.tolist()
+            rot = self.sim._object_xmat.tolist()
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         b0 = r00 * w0 + r10 * w1 + r20 * w2
         b1 = r01 * w0 + r11 * w1 + r21 * w2

@@ -125,6 +125,16 @@ class HandSim:
         #: The same orientations as flat 9-vectors (tolist gives the 9 floats row by row).
         self._palm_xmat = d.site_xmat[self.palm_site]
         self._object_xmat = d.xmat[self.object_body]
+        #: MuJoCo's own quaternion of the object, from which its xmat is made.
+        self._object_xquat = d.xquat[self.object_body]
+        # MuJoCo's velocity of the object (angular, then linear), expressed at the centre of
+        # mass of the object's subtree: the object is a body of its own (a free joint, no
+        # children), so that is its own centre of mass (to rounding, ~1e-17 m), and cvel is
+        # what mj_objectVelocity gives for it (to ~1e-15), without a call into the bindings.
+        body = self.object_body
+        if m.body_rootid[body] != body or np.any(m.body_parentid[body + 1 :] == body):
+            raise RuntimeError("the scene's object must be a root body without children")
+        self._object_cvel = d.cvel[body]
         self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
         self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
 
