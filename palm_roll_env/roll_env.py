@@ -10,10 +10,12 @@ state and in what counts as a failure; they fill in the hooks :meth:`RollEnv._re
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 import os
-from collections.abc import Mapping, Sequence
+import struct
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -319,6 +321,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._ctrl_slots = as_index(np.asarray(sim.actuator_ids)[order])
         self._half_ctrl_order = self._ctrl_half[order].tolist()
         self._mid_ctrl_order = self._ctrl_mid[order].tolist()
+        #: write_ctrl(*values): the values, in ctrl order, into their slots of MuJoCo's ctrl.
+        self._write_ctrl = self._ctrl_writer(self._ctrl_slots)
         self._tilt_slot = int(np.flatnonzero(order == _TILT)[0])
         #: The hold controls in ctrl order, and the _hold_ctrl array they were read from.
         self._hold_in_ctrl_order: NDArray[np.float64] | None = None
@@ -509,7 +513,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
         The action's entries are read as Python floats (a float32 entry widens exactly), clipped
         and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
-        rounds them, in the order of MuJoCo's ctrl, which then takes them in one slice write.
+        rounds them, in the order of MuJoCo's ctrl, which then takes them in one write.
         """
         tilt_step = self._tilt_step
         if self._full:
@@ -518,15 +522,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             total = sum(values)
             if total != total or min(values) < -1.0 or max(values) > 1.0:
                 values = [0.0 if x != x else (1.0 if x > 1.0 else max(x, -1.0)) for x in values]
-            ctrl = [
-                x * h + m
-                for x, h, m in zip(values, self._half_ctrl_order, self._mid_ctrl_order, strict=True)
-            ]
+            # x * half + mid, entry by entry in C (map), not in bytecode.
+            scaled = map(operator.mul, values, self._half_ctrl_order)
+            ctrl = list(map(operator.add, scaled, self._mid_ctrl_order))
             slot = self._tilt_slot
             change = ctrl[slot] - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
             ctrl[slot] = self._tilt_target
-            self._ctrl[self._ctrl_slots] = ctrl
+            self._write_ctrl(*ctrl)
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
@@ -549,6 +552,23 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             axis, tilt = self.tilt_axis, self._tilt_target
             ctrl[self._slide_x_id] = hold[_SLIDE_X] + axis * (1.0 - math.cos(tilt))
             ctrl[self._slide_z_id] = hold[_SLIDE_Z] + axis * math.sin(tilt)
+
+    def _ctrl_writer(self, slots: slice | NDArray[np.intp]) -> Callable[..., None]:
+        """A function that writes its arguments (floats) into ``ctrl[slots]``.
+
+        For a slice (the scene's model: the actuators fill ctrl), it packs them as doubles
+        straight into MuJoCo's ctrl, exactly the numbers NumPy would store, in one C call
+        instead of NumPy's conversion of a list of floats.
+        """
+        ctrl = self._ctrl
+        if isinstance(slots, slice) and ctrl.flags.c_contiguous:
+            pack = struct.Struct(f"@{slots.stop - slots.start}d").pack_into
+            return functools.partial(pack, ctrl, slots.start * ctrl.itemsize)
+
+        def write(*values: float) -> None:
+            ctrl[slots] = values
+
+        return write
 
     # --- hooks for the tasks ---------------------------------------------------------------
     def _reset_task(self, variation: Variation) -> None:

@@ -22,6 +22,7 @@ from benchmarks.perf import (
     measure_force_distribution,
 )
 from controllers.cycle_tracking import rotation_vector
+from palm_roll_env.constants import ARM_JOINTS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.vision import PoseEstimator, estimate_pose
@@ -207,6 +208,26 @@ def test_the_step_reuses_no_array_it_returns() -> None:
     assert not np.shares_memory(info2["object_pos"], info3["object_pos"])
     assert not np.shares_memory(info2["object_velocity"], info3["object_velocity"])
     env.close()
+
+
+def test_a_full_action_writes_the_array_formulas_controls_exactly() -> None:
+    env = gym.make("GraspRoll-v0").unwrapped
+    env.reset(seed=0)
+    sim = env.sim
+    rng = np.random.default_rng(3)
+    for scale in (0.5, 1.0, 3.0):  # within the range, at its edge, clipped
+        action = (scale * rng.uniform(-1, 1, 26)).astype(np.float32)
+        action[4] = np.nan
+        env._apply_action(action)
+        x = np.nan_to_num(np.clip(action.astype(np.float64), -1.0, 1.0))
+        expected = x * env._ctrl_half + env._ctrl_mid
+        written = sim.data.ctrl[sim.actuator_ids]
+        others = np.arange(26) != ARM_JOINTS.index("mount_tilt")  # the rate-limited one
+        assert written[others].tobytes() == expected[others].tobytes()
+    # Where the slots are not a slice, the writer assigns through the index array.
+    slots = np.array([3, 1], dtype=np.intp)
+    env._ctrl_writer(slots)(0.25, -0.5)
+    assert sim.data.ctrl[1] == -0.5 and sim.data.ctrl[3] == 0.25
 
 
 def test_a_mutated_observation_does_not_change_the_one_returned_after_a_divergence() -> None:
