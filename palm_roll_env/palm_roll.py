@@ -91,7 +91,9 @@ class PalmRollEnv(RollEnv):
     :func:`palm_roll_env.vision.estimate_pose` turns the block into a pose estimate.
 
     ``achieved_goal`` -- (cos a, sin a) of the object's roll angle a about the hand x-axis,
-    estimated from the vision block. ``desired_goal`` -- (cos, sin) of the roll angle at which
+    estimated from the vision block (with ``vision_noise_std=0`` the block's fit is the
+    object's own orientation, which the env then reads directly: the same angle to rounding,
+    about 1e-16). ``desired_goal`` -- (cos, sin) of the roll angle at which
     the target face rests on the palm (``PrismSpec.resting_orientation(target_face)``).
 
     ## Rewards

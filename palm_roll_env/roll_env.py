@@ -584,14 +584,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sim = self.sim
         palm, _, obj, obj_pos = sim._frame_floats()
         sensor = self.sensor
-        # The generator is read only for a noisy measurement; a noiseless one comes as floats
-        # too, which the fit reads instead of the array.
-        vision, values = sensor._measure_values(
-            obj, obj_pos, self.np_random if sensor.noise_std else None
-        )
+        noisy = sensor.noise_std != 0.0
+        # The generator is read only for a noisy measurement.
+        vision, _ = sensor._measure_values(obj, obj_pos, self.np_random if noisy else None)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
-        r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision, values)
+        # A noiseless sensor's corners are the object's own, so their fit gives its orientation
+        # back (to rounding, about 1e-16), and the angle is read from that orientation instead.
+        if noisy:
+            r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision)
+        else:
+            r01, r11, r21 = obj[1], obj[4], obj[7]
         _, p01, p02, _, p11, p12, _, p21, p22 = palm
         angle = math.atan2(p02 * r01 + p12 * r11 + p22 * r21, p01 * r01 + p11 * r11 + p21 * r21)
         joints = self._joint_views

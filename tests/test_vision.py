@@ -228,3 +228,30 @@ def test_the_three_corner_fast_paths_give_the_numbers_of_the_general_loops() -> 
             x, y, z = x + noisy[i], y + noisy[i + 1], z + noisy[i + 2]
         mean = (x / 3, y / 3, z / 3)  # given a mean, the fit takes its general loop
         assert estimator._planar_frame(noisy, None) == estimator._planar_frame(noisy, mean)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.002])
+@pytest.mark.parametrize("vertices", [3, 5])
+def test_the_achieved_goal_is_the_roll_angle_of_the_vision_blocks_fit(
+    noise: float, vertices: int
+) -> None:
+    # With a noiseless sensor the env reads the angle from the true orientation, which the
+    # fit of the exact corners gives back: the same goal to rounding either way.
+    import gymnasium as gym
+
+    import palm_roll_env  # noqa: F401
+
+    env = gym.make("PalmRoll-v0", vision_noise_std=noise, vision_vertices=vertices)
+    u = env.unwrapped
+    obs, _ = env.reset(seed=4)
+    for step in range(40):
+        obs, *_ = env.step(u.tilt_action(0.4 * np.sin(step / 6.0)))
+        block = u.observation_layout.vision(obs["observation"])
+        _, rot = estimate_pose(u.sensor.model_points, block)
+        _, palm = u.sim.palm_pose()
+        in_hand = palm.T @ rot
+        angle = np.arctan2(in_hand[2, 1], in_hand[1, 1])
+        np.testing.assert_allclose(
+            obs["achieved_goal"], [np.cos(angle), np.sin(angle)], rtol=0, atol=1e-12
+        )
+    env.close()
