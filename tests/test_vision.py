@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import itertools
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+import palm_roll_env  # noqa: F401
 from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.vision import VisionSensor, estimate_pose, spread_corners
 
@@ -237,10 +239,6 @@ def test_the_achieved_goal_is_the_roll_angle_of_the_vision_blocks_fit(
 ) -> None:
     # With a noiseless sensor the env reads the angle from the true orientation, which the
     # fit of the exact corners gives back: the same goal to rounding either way.
-    import gymnasium as gym
-
-    import palm_roll_env  # noqa: F401
-
     env = gym.make("PalmRoll-v0", vision_noise_std=noise, vision_vertices=vertices)
     u = env.unwrapped
     obs, _ = env.reset(seed=4)
