@@ -586,7 +586,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sensor = self.sensor
         noisy = sensor.noise_std != 0.0
         # The generator is read only for a noisy measurement.
-        vision, _ = sensor._measure_values(obj, obj_pos, self.np_random if noisy else None)
+        vision = sensor._measure_flat(obj, obj_pos, self.np_random if noisy else None)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         # A noiseless sensor's corners are the object's own, so their fit gives its orientation

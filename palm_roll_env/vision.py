@@ -233,14 +233,10 @@ class PoseEstimator:
             self._plane = (coords.tolist(), e1.tolist(), e2.tolist(), normal.tolist())
 
     def _fit(
-        self,
-        observed: NDArray[np.float64],
-        mean: tuple[float, float, float] | None,
-        values: list[float] | None = None,
+        self, observed: NDArray[np.float64], mean: tuple[float, float, float] | None
     ) -> tuple[float, ...] | None:
         """The rotation's 9 entries row by row, from the memo when these points were the last
-        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known;
-        ``values``: their coordinates as a flat list of floats, if known."""
+        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known."""
         global _last_fit
         shape = observed.shape
         key = observed.tobytes() if shape == self._shape or shape == self._flat_shape else None
@@ -249,9 +245,7 @@ class PoseEstimator:
             return self._remembered(last)
         rot: tuple[float, ...] | None = None
         if self._plane is not None and key is not None:
-            rot = self._planar_rotation(
-                observed.ravel().tolist() if values is None else values, mean
-            )
+            rot = self._planar_rotation(observed.ravel().tolist(), mean)
         if rot is None:
             q = observed.reshape(self._shape) if key is not None else observed
             q_mean = None if mean is None else np.array(mean)
@@ -293,14 +287,12 @@ class PoseEstimator:
                 return rot
         return self.rotation_floats(flat.reshape(self._shape))
 
-    def _second_column_of_flat(
-        self, flat: NDArray[np.float64], values: list[float] | None = None
-    ) -> tuple[float, float, float]:
+    def _second_column_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, float, float]:
         """Column 1 of :meth:`_rotation_of_flat` (entries 1, 4, 7 of its 9): the same numbers.
 
-        ``values``: ``flat`` as a list of floats, if the caller has it. The closed-form fit
-        works out this column only and remembers its frame, from which a later caller of the
-        same points gets the whole rotation; other fits go through :meth:`_rotation_of_flat`.
+        The closed-form fit works out this column only and remembers its frame, from which a
+        later caller of the same points gets the whole rotation; other fits go through
+        :meth:`_rotation_of_flat`.
         """
         global _last_fit
         key = flat.tobytes()
@@ -314,7 +306,7 @@ class PoseEstimator:
                 return r01, r11, r21
             estimator, frame = kept
         elif self._plane is not None:
-            frame = self._planar_frame(flat.tolist() if values is None else values, None)
+            frame = self._planar_frame(flat.tolist(), None)
             if frame is not None:
                 _last_fit = (self._key, key, None, (self, frame))
         if frame is None:
@@ -583,18 +575,11 @@ class VisionSensor:
         return flat.reshape(-1, 3)
 
     def _measure_flat(
-        self, rot: list[float], pos: list[float], rng: np.random.Generator
+        self, rot: list[float], pos: list[float], rng: np.random.Generator | None
     ) -> NDArray[np.float64]:
         """:meth:`measure` flat, (3 count,), from the rotation's 9 entries row by row and the
-        position as floats: the same numbers and the same draws from ``rng``."""
-        return self._measure_values(rot, pos, rng)[0]
-
-    def _measure_values(
-        self, rot: list[float], pos: list[float], rng: np.random.Generator | None
-    ) -> tuple[NDArray[np.float64], list[float] | None]:
-        """:meth:`_measure_flat`, and the measurement as a list of floats when there is no
-        noise (None otherwise): ``rng`` is read only when there is noise, and may be None
-        then."""
+        position as floats: the same numbers and the same draws from ``rng``, which is read
+        only when there is noise, and may be None then."""
         points = self.model_points
         if points is not self._rows_of:  # model_points reassigned: its rows afresh
             self._rows, self._rows_of = tuple(map(tuple, points.tolist())), points
@@ -625,7 +610,7 @@ class VisionSensor:
                 )
         flat = np.array(exact)
         if self._noise_std == 0.0:
-            return flat, exact
+            return flat
         assert rng is not None, "a noisy measurement needs its random generator"
         flat += rng.normal(0.0, self._noise_std, size=(len(self._rows), 3)).ravel()
-        return flat, None
+        return flat

@@ -198,7 +198,7 @@ def test_the_column_the_env_fits_and_the_rotation_a_controller_gets_are_the_full
         vision._last_fit = None
         full = PoseEstimator(model)._rotation_of_flat(flat)
         vision._last_fit = None
-        column = env_fit._second_column_of_flat(flat, flat.tolist())
+        column = env_fit._second_column_of_flat(flat)
         assert column == (full[1], full[4], full[7])
         assert controller_fit.rotation_floats(flat.reshape(model.shape)) == full
         assert env_fit._second_column_of_flat(flat) == column
@@ -214,8 +214,7 @@ def test_the_three_corner_fast_paths_give_the_numbers_of_the_general_loops() -> 
     for _ in range(200):
         pos, rot = random_pose(rng)
         r = rot.ravel().tolist()
-        values = sensor._measure_values(r, pos.tolist(), None)[1]
-        assert values is not None
+        values = sensor._measure_flat(r, pos.tolist(), None).tolist()
         loop: list[float] = []
         for px, py, pz in sensor.model_points.tolist():
             loop += [
