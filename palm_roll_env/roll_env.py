@@ -80,6 +80,20 @@ _SLIDE_X = ARM_JOINTS.index("mount_x")
 _SLIDE_Z = ARM_JOINTS.index("mount_z")
 
 
+def _one_goal_reward_terms(
+    achieved: Sequence[float], desired: Sequence[float], at_rest: bool, dropped: bool
+) -> dict[str, float]:
+    """:meth:`RollEnv.reward_terms` of one goal pair, in floats: the array formulas'
+    operations in their order, hence their numbers (``math.atan2``, which the step uses too)."""
+    (a0, a1), (d0, d1) = achieved, desired
+    distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
+    return {
+        "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
+        "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) and at_rest and not dropped),
+        "reward_drop": -DROP_PENALTY * dropped,
+    }
+
+
 def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name}={value!r} is not allowed; give an integer >= {minimum}")
@@ -649,6 +663,13 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         """The reward's terms (see the class docstring); scalars for a single goal."""
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
+        if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
+            return _one_goal_reward_terms(
+                achieved.tolist(),
+                desired.tolist(),
+                bool(info.get("at_rest", False)),
+                bool(info.get("dropped", False)),
+            )
         cos = np.sum(achieved * desired, axis=-1)
         sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
         # One goal pair: math.atan2, as the step computes it (NumPy's vectorised arctan2 may
@@ -722,16 +743,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "perturbation_force": self._perturbation_force.copy(),
         }
         if self._plain_reward:
-            # reward_terms of this one goal pair in floats: the same operations in the same
-            # order, hence the same numbers, so that compute_reward reproduces the reward.
-            a0, a1 = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
-            d0, d1 = self._desired
-            distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
-            info["reward_distance"] = -DISTANCE_WEIGHT * distance / math.pi
-            info["reward_success"] = SUCCESS_BONUS * (
-                (distance < GOAL_TOLERANCE) and at_rest and not dropped
-            )
-            info["reward_drop"] = -DROP_PENALTY * dropped
+            # The reward terms from the floats the step already has (what reward_terms, and so
+            # compute_reward, gives for this goal pair).
+            achieved = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
+            info.update(_one_goal_reward_terms(achieved, self._desired, at_rest, dropped))
         else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
