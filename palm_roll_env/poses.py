@@ -38,7 +38,8 @@ def matrix_to_quaternion(mat: Sequence[float]) -> tuple[float, float, float, flo
     MuJoCo's ``mju_mat2Quat`` in Python floats: the same branches and the same operations in
     the same order, hence the same numbers. The step path reads the palm's orientation as
     floats anyway, and a call into the bindings (with its array arguments) misses more of the
-    CPU's caches after ``mj_step`` than these few operations do.
+    CPU's caches after ``mj_step`` than these few operations do. (``vision.matrix_to_quat``
+    is SciPy's algorithm instead, (x, y, z, w), for the pose fit that reproduces SciPy's.)
     """
     m0, m1, m2, m3, m4, m5, m6, m7, m8 = mat
     if m0 + m4 + m8 > 0:  # w largest
