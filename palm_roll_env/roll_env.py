@@ -320,7 +320,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         data = sim.data
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._warning_number = data.warning.number
-        self._qvel_zeros = np.zeros(sim.model.nv)
         self._hand_qpos = as_index(sim.hand_qpos)
         self._hand_qvel = as_index(sim.hand_qvel)
         self._arm_qpos = as_index(sim.arm_qpos)
@@ -799,8 +798,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         count = numbers[i] + numbers[j] + numbers[k]
         diverged = count > self._warnings_seen
         self._warnings_seen = count
-        # x . 0 is NaN exactly when some x is NaN or infinite.
-        return diverged or math.isnan(self._qvel.dot(self._qvel_zeros))
+        # The sum of the floats is not finite when some entry is NaN or infinite (or when they
+        # are so large that it overflows, far beyond MuJoCo's own limit, mjMAXVAL = 1e10). A
+        # Python sum, not NumPy's dot: the BLAS call's code is cold after mj_step and cost
+        # about 2 us more per env step.
+        return diverged or not math.isfinite(sum(self._qvel.tolist()))
 
     # --- rendering -------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:

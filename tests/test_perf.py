@@ -246,6 +246,28 @@ def test_a_mutated_observation_does_not_change_the_one_returned_after_a_divergen
     env.close()
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, "inf-pair", 1e308], ids=str)
+def test_the_health_check_flags_a_non_finite_velocity_left_by_the_last_integration(
+    bad: float | str,
+) -> None:
+    """What MuJoCo has not checked yet (the last physics step's result) is tested by the env."""
+    env = gym.make("PalmRoll-v0").unwrapped
+    env.reset(seed=0)
+    env.step(env.tilt_action(0.0))
+    qvel = env.sim.data.qvel
+    assert not env._diverged()  # healthy, and no new MuJoCo warning
+    if bad == "inf-pair":  # infinities of both signs, which a sum could cancel only to NaN
+        qvel[0], qvel[-1] = np.inf, -np.inf
+    elif bad == 1e308:  # finite entries too large to add up: far past MuJoCo's mjMAXVAL
+        qvel[:2] = 1e308
+    else:
+        qvel[len(qvel) // 2] = bad
+    assert env._diverged()
+    qvel[:] = 0.0
+    assert not env._diverged()
+    env.close()
+
+
 def test_the_infos_true_velocity_and_quaternion_are_mujocos() -> None:
     env = gym.make("PalmRoll-v0", com_offset=(0.004, -0.003, 0.002))
     env.reset(seed=1)
