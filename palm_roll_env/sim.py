@@ -48,6 +48,30 @@ def as_index(ids: NDArray[np.intp]) -> slice | NDArray[np.intp]:
     return ids
 
 
+def _below_palm_plane(
+    model: mujoco.MjModel, geom: int, site: int, touching: NDArray[np.intp]
+) -> bool:
+    """Whether ``geom`` is a box on the body of the palm's ``site`` all of whose corners lie at
+    or below the palm plane (hand y <= 0, the site's frame), and which makes contacts with the
+    ``touching`` geoms only where they overlap (no contact margin, no explicit pairs)."""
+    if (
+        int(model.geom_type[geom]) != int(mujoco.mjtGeom.mjGEOM_BOX)
+        or model.geom_margin[geom] != 0.0
+        or np.any(model.geom_margin[touching] != 0.0)
+        or model.npair != 0
+        or (model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_OVERRIDE) and model.opt.o_margin)
+        or model.site_bodyid[site] != model.geom_bodyid[geom]
+    ):
+        return False
+    geom_rot, site_rot = np.zeros(9), np.zeros(9)
+    mujoco.mju_quat2Mat(geom_rot, model.geom_quat[geom])
+    mujoco.mju_quat2Mat(site_rot, model.site_quat[site])
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    corners = model.geom_pos[geom] + (signs * model.geom_size[geom]) @ geom_rot.reshape(3, 3).T
+    in_hand = (corners - model.site_pos[site]) @ site_rot.reshape(3, 3)
+    return bool(np.all(in_hand[:, 1] <= 1e-9))
+
+
 def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> NDArray[np.intp]:
     ids = np.array([mujoco.mj_name2id(model, kind, name) for name in names], dtype=np.intp)
     missing = [name for name, i in zip(names, ids, strict=True) if i < 0]
@@ -109,6 +133,10 @@ class HandSim:
         self._hand_geom_set = frozenset(np.flatnonzero(self._is_hand_geom).tolist())
         self._table_geom_set = frozenset(np.flatnonzero(self._is_table_geom).tolist())
         self._floor_geom_set = frozenset(np.flatnonzero(self._is_floor_geom).tolist())
+        #: The hand geom whose contacts need no height test for "held" (-1: none): the palm's
+        #: box, if it lies below the palm plane and touches without margin.
+        flat = _below_palm_plane(m, self.palm_geom, self.palm_site, self.object_geoms)
+        self._flat_palm_geom = self.palm_geom if flat else -1
         self.ctrl_low = m.actuator_ctrlrange[self.actuator_ids, 0].copy()
         self.ctrl_high = m.actuator_ctrlrange[self.actuator_ids, 1].copy()
         #: Control vector of the palm-up home pose (every joint target at 0, within range).
@@ -321,12 +349,18 @@ class HandSim:
         """Of the object: (contacts with the hand, touches the table, touches the floor, held).
 
         Held: some hand contact lies more than :data:`PALM_SURFACE_TOLERANCE` above the palm
-        plane (hand y), i.e. a finger or the thumb touches it from the side or from above.
+        plane (hand y), i.e. a finger or the thumb touches it from the side or from above. A
+        contact with the scene's palm box is never that high: it lies where the two geoms
+        overlap, so at most its penetration depth (well under a millimetre) above the box,
+        whose top face is the palm plane. Only the other hand contacts are read for their
+        height (all of them, should the box not lie below the plane: see _below_palm_plane).
         """
         found = self._summary
         if found is not None:
             return found
-        hand: list[int] = []
+        count = 0
+        raised: list[int] = []  # hand contacts that may lie above the palm plane
+        flat_palm = self._flat_palm_geom
         table = floor = False
         # The contact list has ncon rows (none: an empty scan; asking for ncon first would
         # cost one more call into the bindings).
@@ -343,23 +377,25 @@ class HandSim:
             else:
                 continue
             if other in hand_geoms:
-                hand.append(i)
+                count += 1
+                if other != flat_palm:
+                    raised.append(i)
             elif other in table_geoms:
                 table = True
             elif other in self._floor_geom_set:
                 floor = True
         held = False
-        if hand:
+        if raised:
             # Height of each hand contact above the palm plane: (p - palm) . n_palm.
             palm, (x, y, z), _, _ = self._frame_floats()
             n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the rotation's second column
             points = contact.pos.tolist()
-            for i in hand:
+            for i in raised:
                 p0, p1, p2 = points[i]
                 if (p0 - x) * n0 + (p1 - y) * n1 + (p2 - z) * n2 > PALM_SURFACE_TOLERANCE:
                     held = True
                     break
-        summary = (len(hand), table, floor, held)
+        summary = (count, table, floor, held)
         if self._reading:
             self._summary = summary
         return summary

@@ -22,9 +22,11 @@ from benchmarks.perf import (
     measure_force_distribution,
 )
 from controllers.cycle_tracking import rotation_vector
-from palm_roll_env.constants import ARM_JOINTS
+from controllers.expert_policy import ExpertPolicy
+from palm_roll_env.constants import ARM_JOINTS, PALM_SURFACE_TOLERANCE
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.poses import matrix_to_quaternion
+from palm_roll_env.sim import _below_palm_plane
 from palm_roll_env.vision import PoseEstimator, estimate_pose
 
 ENV_KEYS = {
@@ -266,6 +268,56 @@ def test_the_health_check_flags_a_non_finite_velocity_left_by_the_last_integrati
     qvel[:] = 0.0
     assert not env._diverged()
     env.close()
+
+
+def test_the_contact_summary_is_the_height_rule_on_every_hand_contact() -> None:
+    """The summary skips the height of palm-box contacts; over a grasp, a transport and a roll
+    it still equals the rule applied to every hand contact, and palm contacts lie flat."""
+    env = gym.make("GraspRoll-v0")
+    sim = env.unwrapped.sim
+    policy = ExpertPolicy(env, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    held = on_palm = 0
+    for step in range(700):
+        action = policy.predict(obs, None, np.array([step == 0]), deterministic=True)[0]
+        obs, _, terminated, truncated, _ = env.step(action)
+        n = sim.data.ncon
+        geoms, points = sim.data.contact.geom[:n], sim.data.contact.pos[:n]
+        mine = sim._is_object_geom[geoms]
+        one = mine[:, 0] != mine[:, 1]
+        other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])
+        hand = one & sim._is_hand_geom[other]
+        palm_pos, palm_rot = sim.palm_pose()
+        height = (points - palm_pos) @ palm_rot[:, 1]
+        expected = (
+            int(hand.sum()),
+            bool(np.any(one & sim._is_table_geom[other])),
+            bool(np.any(one & sim._is_floor_geom[other])),
+            bool(np.any(hand & (height > PALM_SURFACE_TOLERANCE))),
+        )
+        assert sim._contact_summary() == expected, f"step {step}"
+        palm = hand & (other == sim.palm_geom)
+        assert np.all(height[palm] <= 1e-3)
+        held += expected[3]
+        on_palm += bool(palm.any())
+        if terminated or truncated:
+            break
+    assert held > 50 and on_palm > 10, "the rollout grasped and laid the object on the palm"
+    env.close()
+
+
+def test_only_a_palm_box_below_the_palm_plane_without_margin_skips_the_height_test() -> None:
+    sim = gym.make("PalmRoll-v0").unwrapped.sim
+    model, palm, site = sim.model, sim.palm_geom, sim.palm_site
+    assert sim._flat_palm_geom == palm
+    assert _below_palm_plane(model, palm, site, sim.object_geoms)
+    model.geom_size[palm, 1] += 0.001  # its top face 1 mm above the palm plane
+    assert not _below_palm_plane(model, palm, site, sim.object_geoms)
+    model.geom_size[palm, 1] -= 0.001
+    model.geom_margin[sim.object_geoms[0]] = 0.002  # contacts 2 mm apart
+    assert not _below_palm_plane(model, palm, site, sim.object_geoms)
+    model.geom_margin[sim.object_geoms[0]] = 0.0
+    assert not _below_palm_plane(model, int(sim.object_geoms[0]), site, sim.object_geoms)
 
 
 def test_the_infos_true_velocity_and_quaternion_are_mujocos() -> None:
