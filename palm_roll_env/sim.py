@@ -163,6 +163,9 @@ class HandSim:
         if m.body_rootid[body] != body or np.any(m.body_parentid[body + 1 :] == body):
             raise RuntimeError("the scene's object must be a root body without children")
         self._object_cvel = d.cvel[body]
+        #: MuJoCo's contact list of this data: the bindings hold one for the data's lifetime
+        #: (``d.contact is d.contact``) and its fields follow ncon, so it is looked up once.
+        self._contact_list = d.contact
         self._body_type = int(mujoco.mjtObj.mjOBJ_BODY)
         self._velocity_order = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
 
@@ -364,7 +367,7 @@ class HandSim:
         table = floor = False
         # The contact list has ncon rows (none: an empty scan; asking for ncon first would
         # cost one more call into the bindings).
-        contact = self.data.contact
+        contact = self._contact_list
         mine = self._object_geom_set
         hand_geoms, table_geoms = self._hand_geom_set, self._table_geom_set
         for i, (g1, g2) in enumerate(contact.geom.tolist()):
