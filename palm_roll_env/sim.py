@@ -341,12 +341,12 @@ class HandSim:
         return self._read_object_contacts()
 
     def _read_object_contacts(self) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-        n = self.data.ncon
-        geoms = self.data.contact.geom[:n]
+        contact = self._contact_list  # its fields have ncon rows
+        geoms = contact.geom
         mine = self._is_object_geom[geoms]
         touching = mine[:, 0] ^ mine[:, 1]
         other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])[touching]
-        return other, self.data.contact.dist[:n][touching]
+        return other, contact.dist[touching]
 
     def _contact_summary(self) -> tuple[int, bool, bool, bool]:
         """Of the object: (contacts with the hand, touches the table, touches the floor, held).
