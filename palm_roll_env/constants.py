@@ -44,9 +44,13 @@ __all__ = [
     "PALM_SURFACE_TOLERANCE",
     "PALM_THICKNESS",
     "PALM_WIDTH",
+    "PLAN_MAX_TILT",
     "RELEASE_SLIDE_GAIN",
     "RELEASE_SLIDE_MAX",
     "START_EDGE_GAP",
+    "STRAIGHT_FINGER_LENGTH",
+    "SUPPORT_END",
+    "SUPPORT_START",
     "TABLE_GEOM",
     "TABLE_TOP_Z",
     "TIMESTEP",
@@ -168,6 +172,21 @@ PALM_THICKNESS: Final[float] = 0.022
 #: counts: with 3 mm the 0.1 kg cube rolled three faces ran off the fingertips in 2 of 20
 #: seeds, with 2.5 mm in 1 of 60).
 START_EDGE_GAP: Final[float] = 0.0025
+#: Length (m) of the straight fingers' support beyond the knuckles (hand z = PALM_LENGTH / 2):
+#: proximal 45 + middle 25 + distal 18 mm of assets/shadow_hand.xml, to the end of the distal
+#: capsule's axis. Beyond it the 8 mm capsule's rounded tip (to +8 mm) curves away. The finger
+#: capsules' tops lie 1-3 mm below the palm plane (radii 10, 9, 8 mm about an axis 11 mm
+#: below it), so an object crossing the knuckles drops that much.
+STRAIGHT_FINGER_LENGTH: Final[float] = 0.088
+#: Hand-z interval (m) on which the palm-up hand with straight fingers supports an object: from
+#: the palm's wrist edge (behind it there is nothing until the wrist, 2.7 cm further) to the
+#: end of the straight fingers' flat support. palm_roll_env.roll_plan keeps every roll in it.
+SUPPORT_START: Final[float] = -0.5 * PALM_LENGTH
+SUPPORT_END: Final[float] = 0.5 * PALM_LENGTH + STRAIGHT_FINGER_LENGTH
+#: Largest palm tilt magnitude (rad) a roll may need (palm_roll_env.roll_plan): the 60 degrees
+#: of the reachable range the design asks for, which the palm expert uses as its cap (its
+#: ``theta_max``); the mount's tilt hinge itself turns to pi/2.
+PLAN_MAX_TILT: Final[float] = 1.0471975511965976
 
 # --- scene ----------------------------------------------------------------------------------
 #: World height of the table top (m).

@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
+    "fingertip_side_reach",
     "matrix_to_quaternion",
     "object_pose_on_palm",
     "pose_to_qpos",
@@ -103,6 +104,19 @@ def wrist_side_reach(prism: PrismSpec, face: int) -> float:
     corners_z = s * prism.hull_vertices[:, 0] + c * prism.hull_vertices[:, 1]
     com_z = s * prism.com_yz[0] + c * prism.com_yz[1]
     return float(com_z - corners_z.min())
+
+
+def fingertip_side_reach(prism: PrismSpec, face: int) -> float:
+    """How far (m) the object reaches from its centre of mass toward the fingertips (hand +z).
+
+    The mirror of :func:`wrist_side_reach`: the largest hand z of the cross-section's corners
+    minus the centre of mass's, the object resting unturned on ``face``.
+    """
+    angle = prism.resting_orientation(face)
+    c, s = np.cos(angle), np.sin(angle)
+    corners_z = s * prism.hull_vertices[:, 0] + c * prism.hull_vertices[:, 1]
+    com_z = s * prism.com_yz[0] + c * prism.com_yz[1]
+    return float(corners_z.max() - com_z)
 
 
 def pose_to_qpos(pos: NDArray[np.float64], rot: NDArray[np.float64]) -> NDArray[np.float64]:
