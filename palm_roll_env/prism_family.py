@@ -16,8 +16,11 @@ How one prism is drawn (the ranges are the :class:`PrismFamily` fields):
 * **Star-shaped, non-convex.** ``k`` vertices (``star_vertices``) at sorted random angles
   (same gap rule), at radii drawn from ``star_radius``; drawn again until the polygon is not
   convex. Sorted angles about the origin make the polygon simple.
-* **Aspect.** The polygon is stretched along a random direction so that its height over
-  width is ``aspect`` (drawn), then turned by a random angle (which face is face 0 is random).
+* **Aspect.** The polygon is scaled along a random direction by a factor drawn from
+  ``aspect``, then turned by a random angle (which face is face 0 is random). A polygon
+  whose width (the least extent over all directions) is less than ``aspect[0]`` times its
+  diameter -- a sliver -- is drawn again, so every prism's width over diameter lies in
+  ``[aspect[0], 1]``.
 * **Size.** Scaled so its diameter (largest distance between two vertices) is ``size``
   (drawn), and translated so its area centroid is the origin, as the catalogue's prisms.
 * **Mass, COM.** ``mass`` uniform; a centre-of-mass offset uniform in ``[-com_offset,
@@ -44,6 +47,7 @@ __all__ = [
     "prism_by_name",
     "prism_family",
     "random_prism",
+    "width_over_diameter",
 ]
 
 #: How many draws :func:`random_prism` tries before it gives up (it never needed more than a
@@ -88,7 +92,8 @@ class PrismFamily:
         star_vertices: Vertices of a star-shaped, non-convex cross-section (in 4..16).
         star_radius: Radii of a star-shaped polygon's vertices, as fractions of the largest
             (in (0, 1]).
-        aspect: Height over width of the stretched polygon (in (0, 1]).
+        aspect: Scale factor of the stretch; its lower end is also the least width over
+            diameter a prism may have (in (0, 1]).
         mass: Mass (kg).
         com_offset: Largest centre-of-mass offset along y and along z (m).
         friction: Object-hand friction coefficient, the same for every prism.
@@ -157,6 +162,16 @@ def _diameter(pts: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(diff, axis=-1)))
 
 
+def width_over_diameter(pts: np.ndarray) -> float:
+    """The polygon's width (least extent over all directions, found across its convex hull's
+    edges) over its diameter (largest distance between two vertices)."""
+    hull = PrismSpec(pts, length=0.045, mass=0.5).hull_vertices
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    extents = (hull @ normals.T).max(axis=0) - (hull @ normals.T).min(axis=0)
+    return float(extents.min()) / _diameter(hull)
+
+
 def random_prism(
     rng: np.random.Generator,
     family: PrismFamily | None = None,
@@ -192,6 +207,9 @@ def random_prism(
             raw = PrismSpec(pts, length=family.length, mass=mass)
             if raw.is_convex != kind:
                 last_error = "the polygon came out of the wrong kind"
+                continue
+            if width_over_diameter(pts) < family.aspect[0]:
+                last_error = f"a sliver (width over diameter below {family.aspect[0]})"
                 continue
             return PrismSpec(
                 pts - raw.centroid,

@@ -13,6 +13,7 @@ from palm_roll_env.prism_family import (
     prism_by_name,
     prism_family,
     random_prism,
+    width_over_diameter,
 )
 
 FAMILY = PrismFamily()
@@ -59,14 +60,13 @@ def test_either_kind_is_drawn_when_the_kind_is_left_open() -> None:
     assert kinds == {True, False}
 
 
-def test_the_shapes_vary_in_aspect() -> None:
-    def aspect(prism: PrismSpec) -> float:
-        pts = prism.vertices_array - prism.vertices_array.mean(axis=0)
-        singular = np.linalg.svd(pts, compute_uv=False)
-        return float(singular[1] / singular[0])
-
-    aspects = [aspect(p) for p in prism_family(4, 30, convex=True)]
-    assert min(aspects) < 0.75 < max(aspects)
+def test_no_family_prism_is_a_sliver_and_their_widths_vary() -> None:
+    ratios = [width_over_diameter(p.vertices_array) for p in prism_family(4, 40)]
+    assert min(ratios) >= FAMILY.aspect[0]
+    assert max(ratios) - min(ratios) > 0.15
+    # A 20 x 50 mm rectangle: width 20 mm over a 53.9 mm diagonal.
+    rectangle = np.array([(0.0, 0.0), (0.02, 0.0), (0.02, 0.05), (0.0, 0.05)])
+    assert width_over_diameter(rectangle) == pytest.approx(0.02 / np.hypot(0.02, 0.05))
 
 
 def test_family_names_resolve_to_the_same_prisms_and_catalogue_names_still_work() -> None:
