@@ -11,6 +11,7 @@ from palm_roll_env.constants import ARM_JOINTS, HAND_HOME_POS, TABLE_TOP_Z
 from palm_roll_env.poses import object_pose_on_palm
 from palm_roll_env.randomization import Variation
 from palm_roll_env.roll_env import RollEnv
+from palm_roll_env.roll_plan import UnreachableReason
 
 __all__ = ["GraspRollEnv"]
 
@@ -56,6 +57,14 @@ class GraspRollEnv(RollEnv):
     (``mount_roll`` = pi) with its palm surface 6 cm above the top of the object, fingers
     straight, the actuators holding that pose.
 
+    ## The roll's plan
+
+    The face the object lands on comes from the grasp, so the constructor checks only that
+    the prism can rest on ``initial_face`` (on the table) and on ``target_face``
+    (:class:`~palm_roll_env.roll_plan.UnreachableRollError`, a ``ValueError``, otherwise);
+    ``env.unwrapped.roll_plan`` is None. A controller plans the palm roll once the object has
+    landed (:func:`palm_roll_env.roll_plan.roll_plan`).
+
     ## Episode End
 
     Termination: success as in PalmRoll-v0 (at rest on ``target_face``, resting on the palm
@@ -67,7 +76,8 @@ class GraspRollEnv(RollEnv):
     ## Arguments
 
     Those of PalmRoll-v0, with ``action_mode`` default ``"full"`` (the only mode); the drop
-    spot argument sets where on the palm the expert releases the object.
+    spot argument sets where on the palm the expert releases the object; ``roll_direction``
+    must be None (the controller plans the roll once the object has landed).
 
     ## Version History
 
@@ -76,9 +86,19 @@ class GraspRollEnv(RollEnv):
 
     action_modes: ClassVar[tuple[str, ...]] = ("full",)
     off_hand_distance: ClassVar[float] = 0.35
+    #: The grasp decides the face the roll starts from: only the faces' stability is checked.
+    refused_reasons: ClassVar[frozenset[UnreachableReason]] = frozenset(
+        {UnreachableReason.INITIAL_FACE_UNSTABLE, UnreachableReason.TARGET_FACE_UNSTABLE}
+    )
+    plans_roll: ClassVar[bool] = False
 
     def __init__(self, **kwargs: Any) -> None:
         kwargs.setdefault("action_mode", "full")
+        if kwargs.get("roll_direction") is not None:
+            raise ValueError(
+                f"roll_direction={kwargs['roll_direction']!r} is not allowed in GraspRoll-v0: "
+                "the grasp decides where the roll starts; give None"
+            )
         super().__init__(**kwargs)
 
     def _reset_task(self, variation: Variation) -> None:

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from palm_roll_env.constants import PALM_LENGTH, START_EDGE_GAP
-from palm_roll_env.poses import wrist_side_reach
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.randomization import Variation
 from palm_roll_env.roll_env import RollEnv
+from palm_roll_env.roll_plan import RollDirection, default_start_spot
 
 __all__ = ["PalmRollEnv"]
 
@@ -24,8 +23,8 @@ class PalmRollEnv(RollEnv):
     The palm half of the paper "Dexterous Manipulation Using Both Palm and Fingers": a
     simulated Shadow Dexterous Hand, held palm-up by a 6-DOF arm mount, carries a prism that
     rests on one of its faces at a spot of the palm. By tilting the palm about the hand x-axis
-    the prism is rolled face over face toward the fingertips (hand +z) and must come to rest on
-    the target face, still on the hand. The paper's energy-based controller solves it with one
+    the prism is rolled face over face toward the fingertips (hand +z; toward the wrist when
+    the roll's plan says so) and must come to rest on the target face, still on the hand. The paper's energy-based controller solves it with one
     tilt per contact cycle (``controllers.PalmExpert``); RL baselines learn it through the same
     one-number ``"tilt"`` action.
 
@@ -117,10 +116,27 @@ class PalmRollEnv(RollEnv):
     Hand palm-up at its home pose, palm horizontal; the object at rest on ``initial_face``
     with its centre of mass above ``drop_spot``, shifted by up to 2 mm along the palm and
     turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both). The
-    default spot is x = 0 and the z that puts the object's wrist-side edge 2.5 mm inside the
-    palm's wrist edge (``PalmRollEnv.default_drop_spot``; hand z = -0.027 m for the 4 cm
-    cube), so that the whole palm and the straight fingers lie ahead of it to roll on: a
-    three-face roll of the cube covers 12 cm, more than the 9.9 cm palm.
+    default spot depends on the direction the roll's plan chose (``env.unwrapped.roll_plan``,
+    below): rolling forward, x = 0 and the z that puts the object's wrist-side edge 2.5 mm
+    inside the palm's wrist edge (``PalmRollEnv.default_drop_spot``; hand z = -0.027 m for the
+    4 cm cube), so that the whole palm and the straight fingers lie ahead of it to roll on: a
+    three-face roll of the cube covers 12 cm, more than the 9.9 cm palm; rolling backward,
+    the z that puts its fingertip-side edge 2.5 mm inside the end of the straight fingers
+    (hand z = 0.1375 m).
+
+    ## The roll's plan
+
+    The constructor plans the roll with :func:`palm_roll_env.roll_plan.roll_plan` from
+    ``initial_face`` to ``target_face`` (from ``drop_spot`` when given, in ``roll_direction``
+    when given) and keeps it as
+    ``env.unwrapped.roll_plan``: the direction (forward toward the fingertips when that fits,
+    else backward toward the wrist), the contact cycles with the faces passed over, the
+    distance. A pair the plan rules out raises
+    :class:`~palm_roll_env.roll_plan.UnreachableRollError` (a ``ValueError``) naming the
+    reason: a start or target face the prism cannot rest on, a roll longer than the palm and
+    straight fingers, a tip-over that needs a tilt beyond ``atan(friction)`` or the 60 deg tilt
+    range (``require_reachable=False`` keeps the plan and runs such an episode anyway). The
+    plan is made for the unrandomised object.
 
     ## Episode End
 
@@ -152,9 +168,9 @@ class PalmRollEnv(RollEnv):
 
     | Parameter          | Type                     | Default  | Description |
     |--------------------|--------------------------|----------|-------------|
-    | `prism`            | str or PrismSpec         | "cube"   | catalogue name (`palm_roll_env.catalogue`) or a spec |
-    | `initial_face`     | int                      | 0        | face the object starts on |
-    | `target_face`      | int                      | 2        | face it must come to rest on |
+    | `prism`            | str or PrismSpec         | "cube"   | catalogue name (`palm_roll_env.catalogue`), family name `family:<seed>:<index>` (`palm_roll_env.prism_family`) or a spec |
+    | `initial_face`     | int                      | 0        | face the object starts on (one it can rest on) |
+    | `target_face`      | int                      | 2        | face it must come to rest on (the pair must be reachable, see The roll's plan) |
     | `mass`             | float or None            | None     | object mass (kg); None keeps the prism's |
     | `friction`         | float or None            | None     | object friction coefficient; None keeps the prism's (1.5) |
     | `com_offset`       | 3 floats or None         | None     | centre-of-mass offset (m); None keeps the prism's |
@@ -163,7 +179,7 @@ class PalmRollEnv(RollEnv):
     | `frame_skip`       | int                      | 10       | physics steps (1 ms) per env step |
     | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
     | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
-    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m); None: at the palm's wrist edge (see Starting State) |
+    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m); None: at the palm's wrist edge, or the fingers' end for a backward roll (see Starting State) |
     | `max_tilt_rate`    | float                    | 3.0      | rate limit of the tilt target, both modes (rad/s) |
     | `tilt_axis`        | float                    | 0.0      | tilt mode: hand z (m) of the line along hand x the palm turns about (the mount slides keep it still); 0 is the mount's hinge through the palm centre |
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
@@ -173,6 +189,8 @@ class PalmRollEnv(RollEnv):
     | `width`, `height`  | int                      | 640, 480 | rendered image size |
     | `camera`           | str                      | "side"   | "side" (along hand x) or "overview" |
     | `perturbation`     | Perturbation, dict or None | None   | random force pulses on the object (`palm_roll_env.perturbation`); `info["perturbation_force"]` is the force (N, world) applied during the step |
+    | `require_reachable` | bool                    | True     | raise `UnreachableRollError` for a face pair the roll's plan rules out; False keeps the plan (`roll_plan.reason`) and runs the episode anyway, e.g. to study sliding |
+    | `roll_direction`   | "forward", "backward" or None | None | the rolling direction; None lets the roll's plan choose (forward when it fits, else backward) |
 
     ## Version History
 
@@ -191,19 +209,23 @@ class PalmRollEnv(RollEnv):
             yaw = float(rng.uniform(-ANGLE_JITTER, ANGLE_JITTER))
         else:
             yaw = variation.drop_angle
-        spot = self.drop_spot or self.default_drop_spot(self._prism, self.initial_face)
+        direction = RollDirection.FORWARD if self.roll_plan is None else self.roll_plan.direction
+        spot = self.drop_spot or self.default_drop_spot(self._prism, self.initial_face, direction)
         spot = (spot[0] + float(shift[0]), spot[1] + float(shift[1]))
         self.sim.place_on_palm(self.initial_face, spot=spot, yaw=yaw)
 
     @staticmethod
-    def default_drop_spot(prism: PrismSpec, face: int) -> tuple[float, float]:
+    def default_drop_spot(
+        prism: PrismSpec, face: int, direction: RollDirection = RollDirection.FORWARD
+    ) -> tuple[float, float]:
         """The start spot used when ``drop_spot`` is None: hand (x, z) of the centre of mass.
 
-        x = 0 and z such that the object resting on ``face`` ends :data:`START_EDGE_GAP` short
-        of the palm's wrist edge, which leaves the whole rest of the palm (and the straight
-        fingers) to roll toward the fingertips.
+        :func:`palm_roll_env.roll_plan.default_start_spot`: x = 0 and, rolling forward, z such
+        that the object resting on ``face`` ends ``START_EDGE_GAP`` short of the palm's wrist
+        edge, which leaves the whole rest of the palm (and the straight fingers) to roll toward
+        the fingertips; rolling backward, as far short of the straight fingers' end.
         """
-        return 0.0, -0.5 * PALM_LENGTH + START_EDGE_GAP + wrist_side_reach(prism, face)
+        return default_start_spot(prism, face, direction)
 
     def _task_failure(self) -> bool:
         on_table, on_floor = self.sim.object_touches_world()

@@ -25,14 +25,22 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
-from palm_roll_env.catalogue import get_prism, prism_names
+from palm_roll_env.catalogue import prism_names
 from palm_roll_env.constants import ARM_JOINTS, CAMERAS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
 from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.prism_family import prism_by_name
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
+from palm_roll_env.roll_plan import (
+    RollDirection,
+    RollPlan,
+    UnreachableReason,
+    UnreachableRollError,
+    roll_plan,
+)
 from palm_roll_env.scene import ShapeVariation
 from palm_roll_env.sim import HandSim, as_index
 from palm_roll_env.vision import PoseEstimator, VisionSensor
@@ -184,6 +192,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         height: int = 480,
         camera: str = "side",
         perturbation: Perturbation | Mapping[str, Any] | None = None,
+        require_reachable: bool = True,
+        roll_direction: str | RollDirection | None = None,
     ) -> None:
         EzPickle.__init__(
             self,
@@ -209,6 +219,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             height=height,
             camera=camera,
             perturbation=perturbation,
+            require_reachable=require_reachable,
+            roll_direction=roll_direction,
         )
         self._base_prism = simulated_object(prism, mass, friction, com_offset)
         base = self._base_prism
@@ -244,6 +256,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                     "0.1 m, or None for the default"
                 )
             self.drop_spot = (float(spot[0]), float(spot[1]))
+        if not isinstance(require_reachable, bool):
+            raise ValueError(f"require_reachable={require_reachable!r} is not allowed; give a bool")
+        #: Whether an unreachable face pair raises (False: the plan is kept, reason and all).
+        self.require_reachable = require_reachable
+        #: The rolling direction asked for (None: the plan chooses).
+        self.roll_direction = self.checked_direction(roll_direction)
+        #: The plan of the roll (palm_roll_env.roll_plan); None where the task decides the
+        #: face the roll starts from during the episode (GraspRoll-v0's grasp).
+        self.roll_plan: RollPlan | None = self._plan_roll(self.initial_face, self.target_face)
         self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
         self.tilt_axis = _finite("tilt_axis", tilt_axis, minimum=-0.1)
         if self.tilt_axis > 0.15:
@@ -378,10 +399,69 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if isinstance(prism, PrismSpec):
             return prism
         if isinstance(prism, str):
-            return get_prism(prism)
+            return prism_by_name(prism)
         raise ValueError(
-            f"prism={prism!r} is not allowed; give a PrismSpec or one of {list(prism_names())}"
+            f"prism={prism!r} is not allowed; give a PrismSpec, one of {list(prism_names())} "
+            "or a family name family:<seed>:<index>"
         )
+
+    #: The plan's reasons for which this task refuses a face pair (all of them here).
+    refused_reasons: ClassVar[frozenset[UnreachableReason]] = frozenset(UnreachableReason)
+    #: Whether the task keeps the plan as ``roll_plan`` (False: the roll starts from a face
+    #: the episode decides, as GraspRoll-v0's grasp does).
+    plans_roll: ClassVar[bool] = True
+
+    @staticmethod
+    def checked_direction(value: str | RollDirection | None) -> RollDirection | None:
+        """``roll_direction`` as a :class:`RollDirection` (``"forward"``, ``"backward"``)."""
+        if value is None or isinstance(value, RollDirection):
+            return value
+        names = {d.name.lower(): d for d in RollDirection}
+        if isinstance(value, str) and value.lower() in names:
+            return names[value.lower()]
+        raise ValueError(
+            f"roll_direction={value!r} is not allowed; give 'forward', 'backward' or None"
+        )
+
+    @classmethod
+    def plan_face_pair(
+        cls,
+        prism: PrismSpec,
+        initial_face: int,
+        target_face: int,
+        drop_spot: tuple[float, float] | None = None,
+        roll_direction: str | RollDirection | None = None,
+    ) -> RollPlan:
+        """The plan this task judges a face pair by (it never raises for an unreachable one);
+        :meth:`refuses` says whether the task would refuse it. The benchmark grid asks it
+        without building the env."""
+        direction = cls.checked_direction(roll_direction)
+        return roll_plan(prism, initial_face, target_face, drop_spot, direction=direction)
+
+    @classmethod
+    def refuses(cls, plan: RollPlan) -> bool:
+        """Whether this task refuses the face pair of ``plan`` (when ``require_reachable``)."""
+        return plan.reason in cls.refused_reasons
+
+    def _plan_roll(self, initial_face: int, target_face: int) -> RollPlan | None:
+        """The plan of rolling the (unrandomised) object from ``initial_face`` to
+        ``target_face``, from ``drop_spot`` (None: the plan's default start spot), in
+        ``roll_direction`` (None: the plan's choice); None for a task that does not plan.
+
+        Every change of the face pair goes through here (the constructor, reset options);
+        the caller keeps the result as ``self.roll_plan``.
+
+        Raises:
+            UnreachableRollError: (a ValueError) the task refuses the pair
+                (:meth:`refuses`) and ``require_reachable`` is True; its message names the
+                reason and the numbers.
+        """
+        plan = self.plan_face_pair(
+            self._base_prism, initial_face, target_face, self.drop_spot, self.roll_direction
+        )
+        if self.require_reachable and self.refuses(plan):
+            raise UnreachableRollError(plan)
+        return plan if self.plans_roll else None
 
     # --- public attributes -----------------------------------------------------------------
     @property

@@ -30,6 +30,7 @@ from palm_roll_env.grasp_roll import GraspRollEnv
 from palm_roll_env.palm_roll import DROP_JITTER, PalmRollEnv
 from palm_roll_env.poses import wrist_side_reach
 from palm_roll_env.roll_env import AT_REST_TIME, DISTANCE_WEIGHT, DROP_PENALTY, SUCCESS_BONUS
+from palm_roll_env.roll_plan import RollDirection
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TILT = ARM_JOINTS.index("mount_tilt")
@@ -336,7 +337,10 @@ def test_randomisation_draws_a_new_simulated_object_at_each_seed(
 def test_without_randomisation_every_reset_simulates_the_given_object(
     make: Callable[..., gym.Env],
 ) -> None:
-    env = make("PalmRoll-v0", prism="trapezoid", mass=0.7, friction=0.9).unwrapped
+    # At mu = 0.9 no face of the trapezoid tips before it slides: the plan is only kept.
+    env = make(
+        "PalmRoll-v0", prism="trapezoid", mass=0.7, friction=0.9, require_reachable=False
+    ).unwrapped
     for seed in (0, 1):
         env.reset(seed=seed)
         assert env.simulated_prism == get_prism("trapezoid").with_changes(mass=0.7, friction=0.9)
@@ -347,8 +351,10 @@ def test_without_randomisation_every_reset_simulates_the_given_object(
 def _collect_transitions(make: Callable[..., gym.Env]) -> list[tuple[Any, float, dict]]:
     """(obs, reward, info) of steps that include successes, drops and plain steps."""
     transitions = []
-    # A cube held flat with target face 0 succeeds; with friction 0.3 at full tilt it drops.
-    for kwargs, theta in (({"target_face": 0}, 0.0), ({"friction": 0.3}, 10.0)):
+    # A cube held flat with target face 0 succeeds; with friction 0.3 (a roll the plan rules
+    # out: it slides first) at full tilt it drops.
+    slippery = {"friction": 0.3, "require_reachable": False}
+    for kwargs, theta in (({"target_face": 0}, 0.0), (slippery, 10.0)):
         env = make("PalmRoll-v0", vision_noise_std=0.002, **kwargs)
         env.reset(seed=1)
         for _ in range(300):
@@ -449,7 +455,13 @@ def test_render_without_a_render_mode_returns_none(make: Callable[..., gym.Env])
 def test_2000_random_full_actions_keep_everything_finite(
     prism: str, make: Callable[..., gym.Env]
 ) -> None:
-    env = make("PalmRoll-v0", prism=prism, action_mode="full", vision_noise_std=0.001)
+    env = make(
+        "PalmRoll-v0",
+        prism=prism,
+        action_mode="full",
+        vision_noise_std=0.001,
+        require_reachable=False,
+    )
     obs, info = env.reset(seed=0)
     episodes = 1
     for step, action in enumerate(random_actions(env, 2000, seed=1)):
@@ -697,7 +709,7 @@ def test_a_tilted_end_face_changes_the_simulated_mesh_but_not_the_prior(
 
 @pytest.mark.parametrize("prism", prism_names())
 def test_the_env_lists_one_face_per_prism_face(prism: str) -> None:
-    env = PalmRollEnv(prism=prism)
+    env = PalmRollEnv(prism=prism, require_reachable=False)
     assert len(env.unwrapped.faces) == get_prism(prism).n_faces
     assert env.faces == get_prism(prism).faces
     env.close()
@@ -805,7 +817,12 @@ def test_palm_roll_starts_at_rest_on_the_initial_face(
 def test_the_default_start_puts_the_object_at_the_palms_wrist_edge(prism: str) -> None:
     spec = get_prism(prism)
     for face in range(spec.n_faces):
-        env = PalmRollEnv(prism=prism, initial_face=face, target_face=(face + 1) % spec.n_faces)
+        # A forward roll's start, also where the plan rules the roll out.
+        target = (face + 1) % spec.n_faces
+        env = PalmRollEnv(
+            prism=prism, initial_face=face, target_face=target, require_reachable=False
+        )
+        assert env.roll_plan is not None and env.roll_plan.direction is RollDirection.FORWARD
         env.reset(seed=face)
         sim = env.sim
         corners = np.array([[0.0, y, z] for y, z in spec.hull_vertices])
@@ -867,7 +884,7 @@ def test_a_cube_resting_on_the_target_face_succeeds_after_the_rest_time(
 def test_a_steep_slippery_palm_drops_the_object_with_the_drop_penalty(
     make: Callable[..., gym.Env],
 ) -> None:
-    env = make("PalmRoll-v0", friction=0.3)
+    env = make("PalmRoll-v0", friction=0.3, require_reachable=False)
     env.reset(seed=3)
     for _ in range(400):
         _, reward, terminated, truncated, info = env.step(env.unwrapped.tilt_action(10.0))

@@ -527,6 +527,7 @@ def test_10000_random_steps_with_perturbations_stay_finite(prism: str) -> None:
         action_mode="full",
         perturbation=Perturbation(force=5.0, mean_interval=0.2),
         disable_env_checker=True,
+        require_reachable=False,  # the trapezoid's default pair: random actions, no roll
     )
     try:
         env.action_space.seed(0)

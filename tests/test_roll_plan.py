@@ -265,3 +265,83 @@ def test_roll_plan_never_raises_on_family_prisms_and_its_reachable_cycles_land_o
         assert cycle.passes_over == (not prism.is_stable(cycle.landing_face))
         assert 0.0 <= cycle.tip_over_tilt <= min(plan.friction_bound, plan.max_tilt) + 1e-9
     assert SUPPORT_START <= plan.contact_extent[0] < plan.contact_extent[1] <= SUPPORT_END
+
+
+# --- the environments ---------------------------------------------------------------------
+def test_palm_roll_raises_on_an_unreachable_pair_naming_the_reason() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    with pytest.raises(UnreachableRollError, match="beyond_friction") as caught:
+        PalmRollEnv(prism=RECTANGLE, initial_face=1, target_face=3)
+    assert caught.value.reason is UnreachableReason.BEYOND_FRICTION
+    with pytest.raises(ValueError, match="initial_face_unstable"):
+        PalmRollEnv(prism=HEXAGON, initial_face=3, target_face=5)
+    with pytest.raises(ValueError, match="too_long"):
+        PalmRollEnv(prism=BIG_SQUARE, initial_face=0, target_face=2)
+
+
+def test_palm_roll_exposes_its_plan_and_starts_a_backward_roll_near_the_fingertips() -> None:
+    from palm_roll_env.palm_roll import DROP_JITTER, PalmRollEnv
+
+    env = PalmRollEnv(prism="cube_offset_com", initial_face=0, target_face=3)
+    plan = env.roll_plan
+    # Forward (0 -> 1 -> 2 -> 3) needs a 59 deg tip-over off face 1; backward is one face.
+    assert plan is not None and plan.reachable and plan.direction is BACKWARD
+    assert plan.n_cycles == 1
+    env.reset(seed=0)
+    assert env.sim.com_in_hand()[2] == pytest.approx(plan.spot[1], abs=DROP_JITTER + 1e-4)
+    assert plan.spot[1] > 0.5 * PALM_LENGTH  # on the straight fingers
+    env.close()
+
+
+def test_the_default_cube_episode_keeps_its_forward_plan_and_start_spot() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    env = PalmRollEnv()
+    assert env.roll_plan is not None and env.roll_plan.direction is FORWARD
+    assert env.roll_plan.spot == PalmRollEnv.default_drop_spot(get_prism("cube"), 0)
+    assert env.roll_plan.distance == pytest.approx(0.080)
+    env.close()
+
+
+def test_an_unreachable_pair_runs_when_asked_to_and_keeps_its_reason() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    env = PalmRollEnv(prism="cube", friction=0.3, require_reachable=False)
+    assert env.roll_plan is not None
+    assert env.roll_plan.reason is UnreachableReason.BEYOND_FRICTION
+    env.close()
+
+
+def test_grasp_roll_checks_only_that_the_prism_rests_on_its_faces() -> None:
+    from palm_roll_env.grasp_roll import GraspRollEnv
+
+    with pytest.raises(UnreachableRollError, match="target_face_unstable"):
+        GraspRollEnv(prism=HEXAGON, initial_face=0, target_face=3)
+    # The landing face comes from the grasp: no plan, and no length or friction check.
+    env = GraspRollEnv(prism="trapezoid", initial_face=0, target_face=2)
+    assert env.roll_plan is None
+    env.close()
+
+
+def test_palm_roll_rolls_in_the_direction_asked_for_or_refuses_it() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    env = PalmRollEnv(prism="cube", initial_face=0, target_face=3, roll_direction="backward")
+    assert env.roll_plan is not None and env.roll_plan.direction is BACKWARD
+    assert env.roll_plan.n_cycles == 1
+    env.close()
+    with pytest.raises(UnreachableRollError, match="forward"):
+        PalmRollEnv(prism="cube_offset_com", initial_face=0, target_face=3, roll_direction=FORWARD)
+    with pytest.raises(ValueError, match="roll_direction"):
+        PalmRollEnv(roll_direction="sideways")
+
+
+def test_a_family_prism_name_makes_an_env_of_that_prism() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    prism = prism_family(5, 1)[0]
+    face = next(f for f in range(prism.n_faces) if prism.is_stable(f))
+    env = PalmRollEnv(prism=prism.name, initial_face=face, target_face=face)
+    assert env.simulated_prism == prism
+    env.close()
