@@ -28,6 +28,8 @@ from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
 from benchmarks.grid import (
     DEFAULT_ENV_ID,
+    GENERALIZATION_FAMILY_SEED,
+    GENERALIZATION_FAMILY_SIZE,
     PRESET_CONTROLLERS,
     PRESETS,
     ControllerUnavailableError,
@@ -71,7 +73,21 @@ def _build_parser() -> _Parser:
         help=f"controllers to run: {', '.join(controller_names())} (default: expert; a "
         "preset's own list with --preset)",
     )
-    ev.add_argument("--prisms", nargs="+", metavar="NAME", help="catalogue prisms (cube)")
+    ev.add_argument(
+        "--family-seed",
+        type=non_negative_int,
+        metavar="S",
+        help=f"--preset generalization: family seed ({GENERALIZATION_FAMILY_SEED})",
+    )
+    ev.add_argument(
+        "--family-size",
+        type=count,
+        metavar="N",
+        help=f"--preset generalization: family prisms ({GENERALIZATION_FAMILY_SIZE})",
+    )
+    ev.add_argument(
+        "--prisms", nargs="+", metavar="NAME", help="catalogue or family:<seed>:<i> prisms (cube)"
+    )
     ev.add_argument(
         "--faces", nargs="+", type=count, metavar="N", help="faces to roll from face 0 (2)"
     )
@@ -187,7 +203,14 @@ def _grid(args: argparse.Namespace) -> Grid:
             controllers = [c for c in PRESET_CONTROLLERS[args.preset] if _available(c)]
         else:
             _check(controllers)
-        return preset_grid(args.preset, controllers, seeds, max_episode_steps=args.max_steps)
+        family = {"family_seed": args.family_seed, "family_size": args.family_size}
+        if args.preset != "generalization" and any(v is not None for v in family.values()):
+            raise UsageError(
+                f"{PROG} evaluate: --family-seed and --family-size go with --preset generalization"
+            )
+        return preset_grid(
+            args.preset, controllers, seeds, max_episode_steps=args.max_steps, **family
+        )
     controllers = args.controllers or ["expert"]
     _check(controllers)
     return product_grid(

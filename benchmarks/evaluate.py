@@ -20,10 +20,19 @@ time_to_success     simulated time (s) when success was declared (at-rest time i
 final_face          ``info["resting_face"]`` of the last step
 faces_rolled        net faces rolled in rolling order, counted step by step (backward: minus)
 overshoot           faces_rolled - faces: + overshot, - fell short, 0 on target
-end_reason          "sim_unstable", "success", "dropped" or "truncated" (first that applies)
+end_reason          "sim_unstable", "success", "dropped" or "truncated" (first that applies), or
+                    "unreachable" for an episode skipped before running (see below)
 sim_unstable        the simulation diverged (``info["sim_unstable"]`` on some step): never a success
 wall_seconds        wall-clock time of the episode (the only column that is not reproducible)
 ==================  =============================================================================
+
+Cells whose face pair the roll's plan rules out (:meth:`benchmarks.grid.Cell.refusal`, the
+env would raise ``UnreachableRollError``) are not run: :func:`run_grid` writes a row for each
+of their (cell, seed) episodes at once with ``end_reason`` "unreachable", the plan's reason in
+the extra column ``unreachable_reason`` (:data:`SKIP_COLUMN`; absent from other rows),
+``success`` False, no steps, and counts them by reason on the progress stream
+(:func:`skip_summary`); the report leaves them out of the success rates and counts them
+apart.
 
 :func:`run_grid` runs every episode of a grid, in a process pool when ``workers > 1`` (each
 worker builds its own environments and keeps the last few it used, one per cell), writing each
@@ -70,6 +79,8 @@ __all__ = [
     "OUTCOMES",
     "OUTCOME_COLUMNS",
     "ROW_COLUMNS",
+    "SKIP_COLUMN",
+    "UNREACHABLE",
     "EpisodeError",
     "Progress",
     "csv_cell",
@@ -79,6 +90,8 @@ __all__ = [
     "row_columns",
     "run_episode",
     "run_grid",
+    "skip_summary",
+    "skipped_row",
 ]
 
 #: Env keywords every row carries, None when the cell does not set them.
@@ -104,7 +117,11 @@ OUTCOMES: tuple[str, ...] = (
     "sim_unstable",
     "wall_seconds",
 )
-OUTCOME_COLUMNS: frozenset[str] = frozenset(OUTCOMES)
+#: The column of a skipped episode's row that holds the plan's reason (not in other rows).
+SKIP_COLUMN = "unreachable_reason"
+#: The end_reason of a skipped episode.
+UNREACHABLE = "unreachable"
+OUTCOME_COLUMNS: frozenset[str] = frozenset((*OUTCOMES, SKIP_COLUMN))
 #: The columns of a row, for a grid whose cells set no other env keyword.
 ROW_COLUMNS: tuple[str, ...] = (
     "controller",
@@ -115,7 +132,7 @@ ROW_COLUMNS: tuple[str, ...] = (
     "seed",
     *OUTCOMES,
 )
-END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated")
+END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated", UNREACHABLE)
 #: Workers keep at most this many environments (the most recently used cells).
 ENV_CACHE_SIZE = 4
 #: A pool work item holds at most the tasks left over this many times the workers.
@@ -129,11 +146,54 @@ class EpisodeError(RuntimeError):
 StepCallback = Callable[[dict[str, Any]], None]
 
 
-def row_columns(extra_kwargs: Sequence[str] = ()) -> tuple[str, ...]:
-    """:data:`ROW_COLUMNS` with the env keywords ``extra_kwargs`` after ``com_offset``."""
+def row_columns(extra_kwargs: Sequence[str] = (), skips: bool = False) -> tuple[str, ...]:
+    """:data:`ROW_COLUMNS` with the env keywords ``extra_kwargs`` after ``com_offset`` (and
+    :data:`SKIP_COLUMN` at the end when ``skips``)."""
     extra = [name for name in extra_kwargs if name not in ROW_COLUMNS]
     at = ROW_COLUMNS.index("com_offset") + 1
-    return (*ROW_COLUMNS[:at], *extra, *ROW_COLUMNS[at:])
+    tail = (SKIP_COLUMN,) if skips else ()
+    return (*ROW_COLUMNS[:at], *extra, *ROW_COLUMNS[at:], *tail)
+
+
+def skipped_row(cell: Cell, seed: int) -> dict[str, Any] | None:
+    """The row of an episode skipped because its face pair is unreachable; None when the
+    cell's env accepts the pair (:meth:`benchmarks.grid.Cell.refusal`)."""
+    plan = cell.refusal()
+    if plan is None or plan.reason is None:
+        return None
+    row = _identity(cell, seed)
+    row.update(
+        success=False,
+        steps=0,
+        time_to_success=None,
+        final_face=int(cell.kwargs.get("initial_face", 0)),
+        faces_rolled=0,
+        overshoot=None,
+        end_reason=UNREACHABLE,
+        sim_unstable=False,
+        wall_seconds=0.0,
+    )
+    row[SKIP_COLUMN] = plan.reason.value
+    return row
+
+
+def skip_summary(rows: Sequence[dict[str, Any]]) -> str:
+    """One line counting the skipped episodes of ``rows`` by reason ("" when none)."""
+    counts: dict[str, int] = {}
+    configs: set[str] = set()
+    for row in rows:
+        if row.get("end_reason") == UNREACHABLE:
+            reason = str(row.get(SKIP_COLUMN))
+            counts[reason] = counts.get(reason, 0) + 1
+            configs.add(json.dumps({k: v for k, v in row.items() if k != "seed"}, default=repr))
+    if not counts:
+        return ""
+    total = sum(counts.values())
+    by_reason = ", ".join(f"{reason} {n}" for reason, n in sorted(counts.items()))
+    return (
+        f"skipped {total} episode(s) of {len(configs)} configuration(s) whose face pair the "
+        f"roll plan rules out: {by_reason}"
+    )
 
 
 def make_env(cell: Cell) -> gym.Env[Any, Any]:
@@ -602,7 +662,8 @@ def run_grid(
     csv_file = None if csv_path is None else Path(csv_path)
     if json_file is not None and csv_file is not None and json_file.resolve() == csv_file.resolve():
         raise ValueError(f"the JSON-lines and CSV results files are the same file: {json_file}")
-    columns = row_columns(grid.kwarg_names())
+    refused = {cell for cell in grid.cells if cell.refusal() is not None}
+    columns = row_columns(grid.kwarg_names(), skips=bool(refused))
     rows: list[dict[str, Any]] = []
     tasks = grid.episodes()
     source: Path | None = None
@@ -615,6 +676,8 @@ def run_grid(
                 f"resuming: {len(rows)} of {len(grid)} episodes are in {source}; "
                 f"running the other {len(tasks)}"
             )
+    skipped = [row for c, s in tasks if c in refused for row in [skipped_row(c, s)] if row]
+    tasks = [(c, s) for c, s in tasks if c not in refused]
     meter = Progress(len(tasks), progress)
     with ExitStack() as stack:
         out_json = out_csv = None
@@ -641,6 +704,19 @@ def run_grid(
                 out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
             _sync(handle)
             _sync_dir(csv_file)
+        for row in skipped:  # the face pairs the plan rules out: written, not run
+            rows.append(row)
+            if out_json is not None:
+                out_json.write(_dumps(row) + "\n")
+            if out_csv is not None:
+                out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
+        if skipped:
+            for handle in (out_json, out_csv[0] if out_csv is not None else None):
+                if handle is not None:
+                    _sync(handle)
+            if progress is not None:
+                progress.write(skip_summary(skipped) + "\n")
+                progress.flush()
         for row in _iter_rows(tasks, workers, start_method) if tasks else ():
             rows.append(row)
             if out_json is not None:

@@ -28,19 +28,26 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-from palm_roll_env.catalogue import get_prism, prism_names
+from palm_roll_env.catalogue import prism_names
 from palm_roll_env.prism import PrismSpec
-from palm_roll_env.roll_env import prior_prism, simulated_object
+from palm_roll_env.prism_family import family_name, prism_by_name
+from palm_roll_env.roll_env import RollEnv, prior_prism, simulated_object
+from palm_roll_env.roll_plan import RollDirection, RollPlan
 
 __all__ = [
     "COMPARISON_CONTROLLERS",
     "CONTROLLERS",
     "DEFAULT_ENV_ID",
+    "GENERALIZATION_FAMILY_SEED",
+    "GENERALIZATION_FAMILY_SIZE",
+    "GENERALIZATION_NOISE",
+    "GENERALIZATION_STOPS",
     "PALM_CASES",
     "PALM_CONTROLLERS",
     "PALM_MASSES",
     "PRESETS",
     "PRESET_CONTROLLERS",
+    "PRESET_OPTIONS",
     "Cell",
     "ControllerSpec",
     "ControllerUnavailableError",
@@ -50,6 +57,7 @@ __all__ = [
     "check_controller",
     "comparison_grid",
     "controller_names",
+    "generalization_grid",
     "make_controller",
     "palm_grid",
     "prepare_controllers",
@@ -333,16 +341,71 @@ class Cell:
         return Cell(controller, self.env_id, self.env_kwargs, self.max_episode_steps)
 
     def prism_spec(self) -> PrismSpec:
-        """The prism of the cell (``"cube"`` when the cell does not name one)."""
+        """The prism of the cell (``"cube"`` when the cell does not name one; a catalogue or a
+        family name, :func:`palm_roll_env.prism_family.prism_by_name`)."""
         prism = self.kwargs.get("prism", "cube")
-        return prism if isinstance(prism, PrismSpec) else get_prism(prism)
+        return prism if isinstance(prism, PrismSpec) else prism_by_name(prism)
+
+    def _roll_env_class(self) -> type[RollEnv] | None:
+        """The class of the cell's env when it is a RollEnv, else None."""
+        try:
+            entry = gym.spec(self.env_id).entry_point
+            env_class = gym.envs.registration.load_env_creator(entry)  # type: ignore[arg-type]
+        except (gym.error.Error, AttributeError, ImportError, ValueError):
+            return None
+        if isinstance(env_class, type) and issubclass(env_class, RollEnv):
+            return env_class
+        return None
+
+    def roll_plan(self) -> RollPlan | None:
+        """The plan the cell's env judges its face pair by, worked out without building the
+        env (:meth:`RollEnv.plan_face_pair`); None when the env is no RollEnv or its
+        arguments are invalid (the env will say so when it is made)."""
+        env_class = self._roll_env_class()
+        if env_class is None:
+            return None
+        kwargs = self.kwargs
+        try:
+            prism = simulated_object(
+                kwargs.get("prism", "cube"),
+                kwargs.get("mass"),
+                kwargs.get("friction"),
+                kwargs.get("com_offset"),
+            )
+            return env_class.plan_face_pair(
+                prism,
+                kwargs.get("initial_face", 0),
+                kwargs.get("target_face", 2),
+                kwargs.get("drop_spot"),
+                kwargs.get("roll_direction"),
+            )
+        except ValueError:
+            return None
+
+    def refusal(self) -> RollPlan | None:
+        """The plan for which the cell's env would refuse its face pair (raising
+        ``UnreachableRollError``); None when it accepts it. The grid skips such cells."""
+        if self.kwargs.get("require_reachable", True) is False:
+            return None
+        plan = self.roll_plan()
+        env_class = self._roll_env_class()
+        if plan is None or env_class is None:
+            return None
+        return plan if env_class.refuses(plan) else None
 
     @property
     def faces(self) -> int:
-        """Faces to roll: the target relative to the initial face, in rolling order."""
+        """Faces to roll: the target relative to the initial face, in rolling order; negative
+        for a roll toward the wrist (the hull edges the roll's plan lands on, passed-over ones
+        included)."""
         kwargs = self.kwargs
         n = self.prism_spec().n_faces
-        return (int(kwargs.get("target_face", 2)) - int(kwargs.get("initial_face", 0))) % n
+        forward = (int(kwargs.get("target_face", 2)) - int(kwargs.get("initial_face", 0))) % n
+        env_class = self._roll_env_class()
+        plan = self.roll_plan() if env_class is not None and env_class.plans_roll else None
+        if plan is not None and plan.direction is RollDirection.BACKWARD:
+            return -plan.n_cycles
+        return forward
 
 
 def seed_list(seeds: int | Iterable[int], first: int = 0) -> tuple[int, ...]:
@@ -462,8 +525,13 @@ def product_grid(
     known = prism_names()
     prisms = _unique("prisms", prisms)
     for prism in prisms:
-        if prism not in known:
-            raise ValueError(f"prism {prism!r} is unknown; choose from {', '.join(known)}")
+        try:
+            prism_by_name(prism)
+        except ValueError:
+            raise ValueError(
+                f"prism {prism!r} is unknown; choose from {', '.join(known)} or a family name "
+                "family:<seed>:<index>"
+            ) from None
     faces = _unique("faces", faces)
     masses = _positive_or_none("masses", masses)
     frictions = _positive_or_none("frictions", frictions)
@@ -485,7 +553,7 @@ def product_grid(
     cells = []
     axes = itertools.product(prisms, faces, masses, frictions, noise, offsets, controllers)
     for prism, n_roll, mass, friction, std, offset, controller in axes:
-        n = get_prism(prism).n_faces
+        n = prism_by_name(prism).n_faces
         if isinstance(n_roll, bool) or not isinstance(n_roll, numbers.Integral):
             raise ValueError(f"faces: {n_roll!r} is not allowed; give integers")
         if not 1 <= n_roll < n:
@@ -588,12 +656,95 @@ def comparison_grid(
     return Grid(cells, grids[0].seeds)
 
 
+#: The generalization preset's default family seed and size (prisms of
+#: :class:`palm_roll_env.prism_family.PrismFamily`, never tuned on: give a fresh
+#: ``family_seed`` for a measurement).
+GENERALIZATION_FAMILY_SEED: int = 2026
+GENERALIZATION_FAMILY_SIZE: int = 20
+#: Faces each family prism is rolled: to the 1st, 2nd and 3rd face it can rest on, each way.
+GENERALIZATION_STOPS: tuple[int, ...] = (1, 2, 3)
+#: Vision noise (m) of the generalization preset.
+GENERALIZATION_NOISE: tuple[float, ...] = (0.0, 0.005)
+
+
+def _stop(prism: PrismSpec, initial: int, stops: int, direction: RollDirection) -> int | None:
+    """The ``stops``-th face the prism can rest on from ``initial`` in ``direction`` (None
+    when it comes back round to ``initial`` first)."""
+    n = prism.n_faces
+    face, found = initial, 0
+    for _ in range(n):
+        face = (face + direction.sign) % n
+        if face == initial:
+            return None
+        if prism.is_stable(face):
+            found += 1
+            if found == stops:
+                return face
+    return None
+
+
+def generalization_grid(
+    controllers: Sequence[str] = ("expert",),
+    seeds: int | Iterable[int] = 1,
+    *,
+    max_episode_steps: int | None = None,
+    family_seed: int = GENERALIZATION_FAMILY_SEED,
+    family_size: int = GENERALIZATION_FAMILY_SIZE,
+) -> Grid:
+    """Prisms of the procedural family rolled 1, 2 and 3 faces, both ways, at 0 and 5 mm noise.
+
+    PalmRoll-v0; prism i is ``family:<family_seed>:<i>`` (:mod:`palm_roll_env.prism_family`),
+    i < ``family_size``; each starts on the lowest-numbered face it can rest on and is rolled
+    to the 1st, 2nd and 3rd face it can rest on in each direction (``roll_direction``
+    "forward" and "backward"; a target that comes back round to the start is not drawn), at
+    each :data:`GENERALIZATION_NOISE`. Up to 12 configurations per prism and controller. The
+    pairs the roll's plan rules out stay in the grid: :func:`benchmarks.evaluate.run_grid`
+    skips them before running and counts them by reason.
+    """
+    if isinstance(family_size, bool) or not isinstance(family_size, int) or family_size < 1:
+        raise ValueError(f"family_size={family_size!r} must be an integer >= 1")
+    if isinstance(family_seed, bool) or not isinstance(family_seed, int) or family_seed < 0:
+        raise ValueError(f"family_seed={family_seed!r} must be an integer >= 0")
+    controllers = _unique("controllers", controllers)
+    cells = []
+    for index in range(family_size):
+        name = family_name(family_seed, index)
+        prism = prism_by_name(name)
+        initial = next(f for f in range(prism.n_faces) if prism.is_stable(f))
+        for stops, direction, std, controller in itertools.product(
+            GENERALIZATION_STOPS, RollDirection, GENERALIZATION_NOISE, controllers
+        ):
+            target = _stop(prism, initial, stops, direction)
+            if target is None:
+                continue
+            cells.append(
+                Cell.make(
+                    controller,
+                    DEFAULT_ENV_ID,
+                    max_episode_steps=max_episode_steps,
+                    prism=name,
+                    initial_face=initial,
+                    target_face=target,
+                    roll_direction=direction.name.lower(),
+                    vision_noise_std=float(std),
+                )
+            )
+    return Grid(tuple(cells), seed_list(seeds))
+
+
 #: name -> grid builder ``(controllers, seeds, max_episode_steps=...) -> Grid``.
-PRESETS: dict[str, Callable[..., Grid]] = {"palm": palm_grid, "comparison": comparison_grid}
+PRESETS: dict[str, Callable[..., Grid]] = {
+    "palm": palm_grid,
+    "comparison": comparison_grid,
+    "generalization": generalization_grid,
+}
 PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {
     "palm": PALM_CONTROLLERS,
     "comparison": COMPARISON_CONTROLLERS,
+    "generalization": ("expert",),
 }
+#: Options only some presets take (``preset_grid(..., **options)``), by preset.
+PRESET_OPTIONS: dict[str, tuple[str, ...]] = {"generalization": ("family_seed", "family_size")}
 
 
 def preset_grid(
@@ -602,14 +753,27 @@ def preset_grid(
     seeds: int | Iterable[int] = 10,
     *,
     max_episode_steps: int | None = None,
+    **options: Any,
 ) -> Grid:
-    """The preset grid ``name``, with its own controllers unless ``controllers`` is given."""
+    """The preset grid ``name``, with its own controllers unless ``controllers`` is given.
+
+    ``options`` go to the preset's builder; only those of :data:`PRESET_OPTIONS` are allowed
+    (the generalization preset's ``family_seed`` and ``family_size``); a None one is dropped.
+    """
     try:
         builder = PRESETS[name]
     except KeyError:
         raise ValueError(f"preset {name!r} is unknown; choose from {', '.join(PRESETS)}") from None
+    given = {k: v for k, v in options.items() if v is not None}
+    allowed = PRESET_OPTIONS.get(name, ())
+    extra = sorted(set(given) - set(allowed))
+    if extra:
+        raise ValueError(
+            f"preset {name!r} does not take {', '.join(extra)}; it takes "
+            f"{', '.join(allowed) or 'no options'}"
+        )
     chosen = PRESET_CONTROLLERS.get(name, ("expert",)) if controllers is None else controllers
-    return builder(chosen, seeds, max_episode_steps=max_episode_steps)  # type: ignore[no-any-return]
+    return builder(chosen, seeds, max_episode_steps=max_episode_steps, **given)  # type: ignore[no-any-return]
 
 
 # The shipped RL baselines register themselves as "ppo" and "sac" (after everything above, which

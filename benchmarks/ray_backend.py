@@ -30,7 +30,15 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import IO, Any
 
-from benchmarks.evaluate import EpisodeError, Progress, csv_cell, row_columns, run_episode, run_grid
+from benchmarks.evaluate import (
+    EpisodeError,
+    Progress,
+    csv_cell,
+    row_columns,
+    run_episode,
+    run_grid,
+    skipped_row,
+)
 from benchmarks.grid import CONTROLLERS, Cell, ControllerSpec, Grid, register_controller
 
 __all__ = ["add_arguments", "ray_available", "run_grid_backend", "run_grid_ray", "uses_ray"]
@@ -75,6 +83,10 @@ def _run_batch(
             register_controller(name, spec.factory, spec.description, spec.check)
     rows = []
     for cell, seed in tasks:
+        skipped = skipped_row(cell, seed)  # a face pair the roll plan rules out: not run
+        if skipped is not None:
+            rows.append(skipped)
+            continue
         env = _WORKER_ENVS.get(cell)
         if env is None:
             env = _WORKER_ENVS[cell] = make_env(cell)
@@ -161,7 +173,7 @@ def run_grid_ray(
         ray.init(address=address, runtime_env=runtime_env, **options)
         started = True
     controllers = {name: CONTROLLERS[name] for name in grid.controllers()}
-    columns = row_columns(grid.kwarg_names())
+    columns = row_columns(grid.kwarg_names(), skips=True)
     rows: list[dict[str, Any]] = []
     meter = Progress(len(grid), progress)
     try:

@@ -4,6 +4,8 @@ One table row per configuration (prism, faces to roll, mass, friction, vision no
 other env keyword that varies in the results), one column per controller, side by side
 (registration order), then a row of totals; a cell reads ``successes/episodes (rate)``, and
 "-" in a configuration column means the keyword was not passed (the prism's own value).
+Episodes skipped because the roll's plan rules their face pair out (``end_reason``
+"unreachable") are left out of the rates and counted by reason in a line under the table.
 Rows come from :func:`benchmarks.evaluate.run_grid` or from its results file
 (:func:`load_rows`: JSON lines or CSV).
 """
@@ -17,7 +19,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.evaluate import OUTCOME_COLUMNS
+from benchmarks.evaluate import OUTCOME_COLUMNS, UNREACHABLE, skip_summary
 from benchmarks.grid import controller_names
 
 __all__ = ["load_rows", "success_table", "write_report"]
@@ -103,10 +105,15 @@ def _text(value: Any) -> str:
 
 
 def success_table(rows: Iterable[Mapping[str, Any]]) -> str:
-    """The markdown success-rate table of ``rows``."""
+    """The markdown success-rate table of ``rows`` (skipped episodes counted under it)."""
     rows = list(rows)
     if not rows:
         raise ValueError("no result rows to report")
+    skipped = [dict(row) for row in rows if row.get("end_reason") == UNREACHABLE]
+    note = f"\n{skip_summary(skipped)}; they are not in the rates.\n" if skipped else ""
+    rows = [row for row in rows if row.get("end_reason") != UNREACHABLE]
+    if not rows:
+        return note.lstrip("\n")
     columns = list(dict.fromkeys(k for row in rows for k in row if k not in _OUTCOMES))
     shown = dict(_SHOWN)
     label_columns = [c for c, _ in _SHOWN]
@@ -159,7 +166,7 @@ def success_table(rows: Iterable[Mapping[str, Any]]) -> str:
         )
         + " |"
     )
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + note
 
 
 def _splits(rows: Sequence[Mapping[str, Any]], by: Sequence[str], column: str) -> bool:
