@@ -165,6 +165,9 @@ def soak(
         "render_mode": "rgb_array" if render_every else None,
         "width": width,
         "height": height,
+        # Random actions roll nothing: a default face pair the plan rules out (the
+        # trapezoid's wide base) is soaked too.
+        "require_reachable": False,
     }
     if perturbation_force is not None:
         from palm_roll_env.perturbation import Perturbation

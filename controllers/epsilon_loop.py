@@ -175,6 +175,10 @@ def calibrate_epsilon_in_loop(
                 prism=prism,
                 initial_face=start,
                 target_face=(start + n - 1) % n,
+                # Every face forward, also past a tip-over the roll plan rules out (the
+                # episodes are samples of the cycles, not rolls that must succeed).
+                roll_direction="forward",
+                require_reachable=False,
                 **env_kwargs,
             )
             policy = PalmExpert(env, epsilon="calibrated", epsilon_value=epsilons)

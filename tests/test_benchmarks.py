@@ -289,8 +289,15 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
     monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
     cells = [
         Cell.make("expert", prism="cube", target_face=1),
-        Cell.make("expert", prism="cube", mass=0.3, friction=0.9, target_face=1),
-        Cell.make("expert", prism="trapezoid", com_offset=(0.0, 0.002, 0.0), prior_mass=0.2),
+        Cell.make("expert", prism="cube", mass=0.3, friction=1.0, target_face=1),
+        Cell.make(
+            "expert",
+            prism="trapezoid",
+            initial_face=1,
+            target_face=3,
+            com_offset=(0.0, 0.002, 0.0),
+            prior_mass=0.2,
+        ),
         Cell.make("expert", prism="cube", randomize=Randomization(mass=(0.1, 0.2))),
         Cell.make("expert", prism="cube", mass=-1.0),
     ]

@@ -230,9 +230,13 @@ def test_the_swept_extent_contains_the_contact_extent_and_the_corners_swinging_o
     plan = roll_plan(trapezoid, 1, 3)
     lo, hi = plan.swept_z()
     assert lo <= plan.contact_extent[0] + 1e-12 and hi >= plan.contact_extent[1] - 1e-12
-    cube = roll_plan(get_prism("cube"), 0, 1)
-    # A cube's top corner swings onto exactly the end of its next face.
-    assert cube.swept_z() == pytest.approx(cube.contact_extent)
+    # A cube's top corner swings onto exactly the end of its next face, either way.
+    for direction in RollDirection:
+        cube = roll_plan(get_prism("cube"), 0, 2, direction=direction)
+        assert cube.swept_z() == pytest.approx(cube.contact_extent)
+    # The star's points swing past its faces' ends: 11 mm behind the start.
+    star = roll_plan(get_prism("star"), 1, 3)
+    assert star.swept_z()[0] < star.contact_extent[0] - 0.005
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
