@@ -179,7 +179,7 @@ class PalmRollEnv(RollEnv):
     | `frame_skip`       | int                      | 10       | physics steps (1 ms) per env step |
     | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
     | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
-    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m); None: at the palm's wrist edge, or the fingers' end for a backward roll (see Starting State) |
+    | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m), x within 0.1 m, z from -0.1 m to the fingers' end, 0.1375 m; None: at the palm's wrist edge, or the fingers' end for a backward roll (see Starting State) |
     | `max_tilt_rate`    | float                    | 3.0      | rate limit of the tilt target, both modes (rad/s) |
     | `tilt_axis`        | float                    | 0.0      | tilt mode: hand z (m) of the line along hand x the palm turns about (the mount slides keep it still); 0 is the mount's hinge through the palm centre |
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |

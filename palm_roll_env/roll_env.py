@@ -26,7 +26,7 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from palm_roll_env.catalogue import prism_names
-from palm_roll_env.constants import ARM_JOINTS, CAMERAS
+from palm_roll_env.constants import ARM_JOINTS, CAMERAS, SUPPORT_END
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
 from palm_roll_env.poses import matrix_to_quaternion
@@ -250,10 +250,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 spot = tuple(float(v) for v in drop_spot)
             except (TypeError, ValueError):
                 spot = ()
-            if len(spot) != 2 or not all(math.isfinite(v) and abs(v) < 0.1 for v in spot):
+            # z up to the straight fingers' end: a backward roll's start lies on them.
+            ok = len(spot) == 2 and all(math.isfinite(v) for v in spot)
+            if not (ok and abs(spot[0]) < 0.1 and -0.1 < spot[1] < SUPPORT_END):
                 raise ValueError(
-                    f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) within "
-                    "0.1 m, or None for the default"
+                    f"drop_spot={drop_spot!r} is not allowed; give hand-frame (x, z) with "
+                    f"|x| < 0.1 m and -0.1 < z < {SUPPORT_END} m, or None for the default"
                 )
             self.drop_spot = (float(spot[0]), float(spot[1]))
         if not isinstance(require_reachable, bool):

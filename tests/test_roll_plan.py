@@ -349,3 +349,13 @@ def test_a_family_prism_name_makes_an_env_of_that_prism() -> None:
     env = PalmRollEnv(prism=prism.name, initial_face=face, target_face=face)
     assert env.simulated_prism == prism
     env.close()
+
+
+def test_a_start_spot_on_the_straight_fingers_may_be_given() -> None:
+    from palm_roll_env.palm_roll import PalmRollEnv
+
+    env = PalmRollEnv(prism="cube", initial_face=0, target_face=2, drop_spot=(0.0, 0.115))
+    assert env.roll_plan is not None and env.roll_plan.direction is BACKWARD
+    env.close()
+    with pytest.raises(ValueError, match="drop_spot"):
+        PalmRollEnv(drop_spot=(0.0, 0.14))
