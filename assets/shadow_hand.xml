@@ -79,6 +79,13 @@
             <body name="mount_yaw_link" gravcomp="1">
               <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
               <joint name="mount_yaw" class="mount_hinge" axis="0 0 1" range="-3.141593 3.141593"/>
+              <!-- "follow": a camera that follows the hand. It rides on the mount after the yaw and
+                   before the roll and tilt, with its origin at the palm centre: it keeps the hand
+                   framed while the mount moves and yaws, and does not turn with the hand's roll
+                   (palm-down to palm-up) or tilt. It looks along -y of this frame (the hand's -x,
+                   from its little-finger side, when palm-up) from 0.3 m, slightly above the palm:
+                   fingertips to the left, wrist and forearm to the right. -->
+              <camera name="follow" pos="0.03 0.30 0.04" xyaxes="-1 0 0 0 -0.1644 0.9864" fovy="40"/>
               <body name="mount_roll_link" gravcomp="1">
                 <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
                 <!-- Roll about the forearm axis: pi turns the palm-up hand palm-down. -->

@@ -196,7 +196,7 @@ TABLE_GEOM: Final[str] = "table_top"
 #: World position of the palm-surface centre with every mount joint at zero (palm-up).
 HAND_HOME_POS: Final[tuple[float, float, float]] = (0.0, 0.0, 0.60)
 #: Cameras of assets/scene.xml.
-CAMERAS: Final[tuple[str, ...]] = ("overview", "side")
+CAMERAS: Final[tuple[str, ...]] = ("overview", "side", "follow")
 
 #: Names the scene builder gives the object.
 OBJECT_BODY: Final[str] = "object"

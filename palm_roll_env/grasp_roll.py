@@ -75,7 +75,10 @@ class GraspRollEnv(RollEnv):
 
     ## Arguments
 
-    Those of PalmRoll-v0, with ``action_mode`` default ``"full"`` (the only mode); the drop
+    Those of PalmRoll-v0, with ``action_mode`` default ``"full"`` (the only mode) and
+    ``camera_name`` default ``"follow"`` (the camera that rides with the hand, so that the
+    grasp under the palm-down hand, the turn palm-up, the drop and the roll stay in view; the
+    fixed ``side`` camera is at the palm-up hand's height and does not see the table); the drop
     spot argument sets where on the palm the expert releases the object; ``roll_direction``
     must be None (the controller plans the roll once the object has landed).
 
@@ -85,6 +88,7 @@ class GraspRollEnv(RollEnv):
     """
 
     action_modes: ClassVar[tuple[str, ...]] = ("full",)
+    default_camera: ClassVar[str] = "follow"
     off_hand_distance: ClassVar[float] = 0.35
     #: The grasp decides the face the roll starts from: only the faces' stability is checked.
     refused_reasons: ClassVar[frozenset[UnreachableReason]] = frozenset(

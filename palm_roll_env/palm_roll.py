@@ -185,12 +185,23 @@ class PalmRollEnv(RollEnv):
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
     | `end_tilt`         | float                    | 0.0      | tilt of one end face (rad, Fig. 8a); the prior stays a prism |
     | `prior_mass`       | float or None            | None     | mass the prior claims (kg), to model a wrong mass |
-    | `render_mode`      | str or None              | None     | "rgb_array" or "human" |
-    | `width`, `height`  | int                      | 640, 480 | rendered image size |
-    | `camera`           | str                      | "side"   | "side" (along hand x) or "overview" |
+    | `render_mode`      | str or None              | None     | "rgb_array" (uint8 (h, w, 3)), "depth_array" (float32 (h, w), metres along the view axis), "rgbd_tuple" (both), or "human" (MuJoCo's viewer; only with a display); see Rendering |
+    | `width`, `height`  | int                      | 640, 480 | rendered image size (px) |
+    | `camera`           | str or None              | None     | another name of `camera_name` (kept from earlier versions) |
     | `perturbation`     | Perturbation, dict or None | None   | random force pulses on the object (`palm_roll_env.perturbation`); `info["perturbation_force"]` is the force (N, world) applied during the step |
     | `require_reachable` | bool                    | True     | raise `UnreachableRollError` for a face pair the roll's plan rules out; False keeps the plan (`roll_plan.reason`) and runs the episode anyway, e.g. to study sliding |
     | `roll_direction`   | "forward", "backward" or None | None | the rolling direction; None lets the roll's plan choose (forward when it fits, else backward) |
+    | `camera_name`      | str or None              | None     | scene camera of `render()`: "side" (fixed, along hand x at palm height), "overview" (fixed, 3/4 view of hand and table) or "follow" (rides with the hand); None: "side" here, "follow" on GraspRoll-v0 |
+    | `camera_id`        | int or None              | None     | the camera by index instead (0 overview, 1 side, 2 follow; -1 MuJoCo's free camera); at most one of `camera_name` and `camera_id` |
+
+    ## Rendering
+
+    As in Gymnasium's MuJoCo environments: ``env.unwrapped.model`` and ``env.unwrapped.data``
+    are the ``MjModel`` and ``MjData`` being stepped; ``metadata["render_modes"]`` lists the
+    modes above ("human" only when a display is set); ``render()`` without a render mode warns
+    and returns None. A bad camera raises ValueError naming the valid ones. Without a display,
+    frames are drawn through EGL (``MUJOCO_GL`` unset or ``egl``) whatever was imported first;
+    ``MUJOCO_GL=osmesa`` or ``glfw`` choose another backend.
 
     ## Version History
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import functools
 import math
 import operator
-import os
 import struct
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
@@ -26,7 +25,7 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from palm_roll_env.catalogue import prism_names
-from palm_roll_env.constants import ARM_JOINTS, CAMERAS, SUPPORT_END
+from palm_roll_env.constants import ARM_JOINTS, SUPPORT_END
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
 from palm_roll_env.poses import matrix_to_quaternion
@@ -34,6 +33,7 @@ from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import prism_by_name
 from palm_roll_env.randomization import Randomization, Variation, sample_variation
+from palm_roll_env.rendering import RENDER_MODES, camera_index, camera_names, has_display
 from palm_roll_env.roll_plan import (
     RollDirection,
     RollPlan,
@@ -162,7 +162,9 @@ def prior_prism(simulated: PrismSpec, prior_mass: float | None = None) -> PrismS
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
     """Base of the rolling environments; see :class:`~palm_roll_env.palm_roll.PalmRollEnv`."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"]}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES)}
+    #: The scene camera ``render()`` uses when no camera is named.
+    default_camera: ClassVar[str] = "side"
     #: Action modes a task accepts.
     action_modes: ClassVar[tuple[str, ...]] = ("full", "tilt")
     #: Largest distance (m) of the object's centre of mass from the palm centre on the hand.
@@ -190,10 +192,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
-        camera: str = "side",
+        camera: str | None = None,
         perturbation: Perturbation | Mapping[str, Any] | None = None,
         require_reachable: bool = True,
         roll_direction: str | RollDirection | None = None,
+        camera_name: str | None = None,
+        camera_id: int | None = None,
     ) -> None:
         EzPickle.__init__(
             self,
@@ -221,6 +225,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             perturbation=perturbation,
             require_reachable=require_reachable,
             roll_direction=roll_direction,
+            camera_name=camera_name,
+            camera_id=camera_id,
         )
         self._base_prism = simulated_object(prism, mass, friction, com_offset)
         base = self._base_prism
@@ -278,19 +284,22 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             None if prior_mass is None else _finite("prior_mass", prior_mass, strict=True)
         )
         # "human" opens MuJoCo's viewer, which needs a display; without one it is not offered.
-        has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-        modes = ["rgb_array", "human"] if has_display else ["rgb_array"]
+        display = has_display()
+        modes = [mode for mode in RENDER_MODES if display or mode != "human"]
         if render_mode is not None and render_mode not in modes:
             raise ValueError(
                 f"render_mode={render_mode!r} is not allowed here; choose None or one of {modes}"
-                + ("" if has_display else " ('human' needs a display)")
+                + ("" if display else " ('human' needs a display)")
             )
         self.render_mode = render_mode
         self.width = _positive_int("width", width)
         self.height = _positive_int("height", height)
-        if camera not in CAMERAS:
-            raise ValueError(f"camera={camera!r} is not allowed; choose one of {CAMERAS}")
-        self.camera = camera
+        if camera is not None and camera_name is not None and camera != camera_name:
+            raise ValueError(
+                f"camera={camera!r} and camera_name={camera_name!r} differ; camera is another "
+                "name of camera_name, give one of them"
+            )
+        camera_name = camera_name if camera_name is not None else camera
         #: Random force pulses on the object (None: none); see palm_roll_env.perturbation.
         self.perturbation = Perturbation.from_any(perturbation)
 
@@ -298,6 +307,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self.sensor = VisionSensor(
             self._base_prism.vertices3d(), self.vision_vertices, self._vision_noise_std
         )
+        #: Index of the camera render() uses (-1: MuJoCo's free camera), and its name (None
+        #: for the free camera); ``camera`` is the same name, under the argument's old name.
+        self.camera_id = camera_index(self.sim.model, camera_name, camera_id, self.default_camera)
+        self.camera_name = None if self.camera_id < 0 else camera_names(self.model)[self.camera_id]
+        self.camera = self.camera_name
         self.dt = self.sim.model.opt.timestep * self.frame_skip
         self.metadata = {**self.metadata, "render_modes": modes, "render_fps": round(1.0 / self.dt)}
         self._prism = self._base_prism
@@ -887,16 +901,52 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return diverged or not math.isfinite(sum(self._qvel.tolist()))
 
     # --- rendering -------------------------------------------------------------------------
-    def render(self) -> NDArray[np.uint8] | None:
-        if self.render_mode == "rgb_array":
-            return self.sim.render(self.camera, self.width, self.height).copy()
-        if self.render_mode == "human":
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The MuJoCo model being stepped (as ``gymnasium.envs.mujoco.MujocoEnv.model``)."""
+        return self.sim.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The MuJoCo data being stepped (as ``gymnasium.envs.mujoco.MujocoEnv.data``)."""
+        return self.sim.data
+
+    def render(self) -> Any:
+        """A frame of ``render_mode`` from the env's camera (``camera_name`` / ``camera_id``).
+
+        ``"rgb_array"``: (height, width, 3) uint8. ``"depth_array"``: (height, width) float32,
+        the depth in metres along the camera's view axis. ``"rgbd_tuple"``: both, from one
+        drawing. ``"human"``: updates MuJoCo's viewer window, returns None. Without a render
+        mode it warns (as Gymnasium's environments do) and returns None.
+        """
+        mode = self.render_mode
+        if mode is None:
+            env_id = "PalmRoll-v0" if self.spec is None else self.spec.id
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "You can specify the render_mode at initialization, "
+                f'e.g. gym.make("{env_id}", render_mode="rgb_array")'
+            )
+            return None
+        if mode == "human":
             if self._viewer is None:
                 import mujoco.viewer
 
                 self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
             self._viewer.sync()
-        return None
+            return None
+        renderer = self.sim.renderer(self.width, self.height)
+        rgb, depth = renderer.render(
+            self.sim.data,
+            self.camera_id,
+            rgb=mode != "depth_array",
+            depth=mode != "rgb_array",
+        )
+        if mode == "rgb_array":
+            return rgb
+        if mode == "depth_array":
+            return depth
+        return rgb, depth
 
     def close(self) -> None:
         if self._viewer is not None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -35,6 +36,7 @@ from palm_roll_env.constants import (
 )
 from palm_roll_env.poses import object_pose_on_palm, pose_to_qpos
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.rendering import OffscreenRenderer, camera_index
 from palm_roll_env.scene import ShapeVariation, build_model
 
 __all__ = ["HandSim"]
@@ -141,7 +143,7 @@ class HandSim:
         self.ctrl_high = m.actuator_ctrlrange[self.actuator_ids, 1].copy()
         #: Control vector of the palm-up home pose (every joint target at 0, within range).
         self.home_ctrl = np.clip(0.0, self.ctrl_low, self.ctrl_high)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: OffscreenRenderer | None = None
         # Views into MuJoCo's arrays: they follow the state and live as long as self.data.
         d = self.data
         self._palm_pos = d.site_xpos[self.palm_site]
@@ -427,16 +429,20 @@ class HandSim:
         return int(sum(w.number for w in self.data.warning))
 
     # --- pictures -----------------------------------------------------------------------
-    def render(self, camera: str, width: int = 640, height: int = 480) -> NDArray[np.uint8]:
-        """An RGB image (height, width, 3) from the named camera."""
-        if self._renderer is None or (self._renderer.width, self._renderer.height) != (
-            width,
-            height,
-        ):
+    def renderer(self, width: int = 640, height: int = 480) -> OffscreenRenderer:
+        """The offscreen renderer of this model at ``width`` x ``height`` (made on first use,
+        remade when the size changes)."""
+        current = self._renderer
+        if current is None or (current.width, current.height) != (width, height):
             self.close()
-            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
-        self._renderer.update_scene(self.data, camera=camera)
-        return self._renderer.render()
+            current = self._renderer = OffscreenRenderer(self.model, width, height)
+        return current
+
+    def render(self, camera: str | int, width: int = 640, height: int = 480) -> NDArray[np.uint8]:
+        """An RGB image (height, width, 3) from the camera of that name or index."""
+        index = camera_index(self.model, camera, None, "") if isinstance(camera, str) else camera
+        rgb, _ = self.renderer(width, height).render(self.data, index)
+        return cast(NDArray[np.uint8], rgb)
 
     def save_picture(self, path: Path, cameras: tuple[str, ...] = ("side", "overview")) -> None:
         """Write the named cameras' views side by side to a PNG file."""

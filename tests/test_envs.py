@@ -446,7 +446,8 @@ def test_the_two_cameras_show_different_views(make: Callable[..., gym.Env]) -> N
 def test_render_without_a_render_mode_returns_none(make: Callable[..., gym.Env]) -> None:
     env = make("PalmRoll-v0")
     env.reset(seed=0)
-    assert env.unwrapped.render() is None
+    with pytest.warns(UserWarning, match="without specifying any render mode"):
+        assert env.unwrapped.render() is None
 
 
 # --- 7. numerical robustness ------------------------------------------------------------------
@@ -551,7 +552,7 @@ def test_human_rendering_is_not_offered_without_a_display(
         with pytest.raises(ValueError, match="render_mode"):
             gym.make("GraspRoll-v0", render_mode="human")
     env = PalmRollEnv(render_mode="rgb_array")
-    assert env.metadata["render_modes"] == ["rgb_array"]
+    assert env.metadata["render_modes"] == ["rgb_array", "depth_array", "rgbd_tuple"]
     assert env.metadata["render_fps"] == 100
     env.close()
 

@@ -12,14 +12,15 @@ from controllers.expert_policy import ExpertPolicy
 
 
 class _NoSim:
-    """A proxy of the unwrapped env whose ``sim`` attribute raises."""
+    """A proxy of the unwrapped env whose simulator attributes (``sim``, ``model``, ``data``)
+    raise."""
 
     def __init__(self, base: Any) -> None:
         object.__setattr__(self, "_base", base)
 
     def __getattr__(self, name: str) -> Any:
-        if name == "sim":
-            raise AssertionError("the controller read env.unwrapped.sim")
+        if name in ("sim", "model", "data"):
+            raise AssertionError(f"the controller read env.unwrapped.{name}")
         return getattr(object.__getattribute__(self, "_base"), name)
 
 
