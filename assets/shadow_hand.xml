@@ -34,14 +34,30 @@
       <default class="mount_hinge">
         <joint type="hinge" damping="20" armature="0.02"/>
       </default>
-      <!-- Collision geoms of the hand, shown in pictures as they are (group 0). -->
+      <!-- Collision geoms of the hand (primitives: a box palm, capsule phalanges). Group 3:
+           pictures, which draw groups 0-2, do not show them; the visual shell below covers
+           them. -->
       <default class="hand_collision">
-        <geom group="0" contype="1" conaffinity="1" condim="3" friction="1.5 0.005 0.0001"
+        <geom group="3" contype="1" conaffinity="1" condim="3" friction="1.5 0.005 0.0001"
               density="0" material="palm"/>
       </default>
-      <!-- Visual-only decoration: no mass, no contact. -->
+      <!-- Visual-only geoms (group 1): the Shadow Hand's look. No contact (contype and
+           conaffinity 0) and no mass (density 0; every body's inertia is explicit anyway). -->
       <default class="hand_visual">
         <geom group="1" contype="0" conaffinity="0" density="0" material="palm"/>
+        <!-- Joint housings: cylinders across a finger, along its hinge axis (hand x). -->
+        <default class="joint_visual">
+          <geom type="cylinder" zaxis="1 0 0" material="knuckle"/>
+        </default>
+        <!-- Phalanx covers: boxes a little inside the collision capsule's radius across and
+             along the palm normal, so the finger reads square-edged but nothing pokes out
+             where the object can touch. -->
+        <default class="phalanx_visual">
+          <geom type="box" material="phalanx"/>
+        </default>
+        <default class="tip_visual">
+          <geom type="ellipsoid" material="fingertip"/>
+        </default>
       </default>
       <default class="knuckle_visual">
         <geom type="sphere" size="0.0085" group="1" contype="0" conaffinity="0" density="0"
@@ -54,12 +70,15 @@
   </default>
 
   <asset>
-    <material name="palm" rgba="0.22 0.23 0.26 1" specular="0.3" shininess="0.4"/>
-    <material name="phalanx" rgba="0.12 0.12 0.13 1" specular="0.3" shininess="0.4"/>
-    <material name="fingertip" rgba="0.55 0.56 0.58 1" specular="0.2" shininess="0.3"/>
-    <material name="knuckle" rgba="0.7 0.7 0.72 1" specular="0.5" shininess="0.6"/>
-    <material name="forearm" rgba="0.75 0.76 0.78 1" specular="0.4" shininess="0.5"/>
-    <material name="mount" rgba="0.35 0.4 0.5 1"/>
+    <!-- The Shadow Hand's colours: black covers, brushed-aluminium joints and wrist, dark
+         grey fingertips, a black forearm housing on an aluminium base. -->
+    <material name="palm" rgba="0.1 0.1 0.11 1" specular="0.35" shininess="0.5"/>
+    <material name="palm_face" rgba="0.16 0.16 0.17 1" specular="0.2" shininess="0.3"/>
+    <material name="phalanx" rgba="0.09 0.09 0.1 1" specular="0.35" shininess="0.5"/>
+    <material name="fingertip" rgba="0.3 0.3 0.32 1" specular="0.2" shininess="0.3"/>
+    <material name="knuckle" rgba="0.72 0.73 0.75 1" specular="0.6" shininess="0.7"/>
+    <material name="forearm" rgba="0.12 0.12 0.13 1" specular="0.4" shininess="0.5"/>
+    <material name="mount" rgba="0.62 0.63 0.66 1" specular="0.5" shininess="0.6"/>
   </asset>
 
   <worldbody>
@@ -82,10 +101,12 @@
               <!-- "follow": a camera that follows the hand. It rides on the mount after the yaw and
                    before the roll and tilt, with its origin at the palm centre: it keeps the hand
                    framed while the mount moves and yaws, and does not turn with the hand's roll
-                   (palm-down to palm-up) or tilt. It looks along -y of this frame (the hand's -x,
-                   from its little-finger side, when palm-up) from 0.3 m, slightly above the palm:
-                   fingertips to the left, wrist and forearm to the right. -->
-              <camera name="follow" pos="0.03 0.30 0.04" xyaxes="-1 0 0 0 -0.1644 0.9864" fovy="40"/>
+                   (palm-down to palm-up) or tilt. It looks along +y of this frame from 0.3 m,
+                   slightly above the palm: at the little-finger side of the palm-up hand (the
+                   rolling plane, fingertips to the right, as the side camera shows it), at the
+                   thumb side of the palm-down hand (the grasp), and into the palm halfway
+                   through the turn. -->
+              <camera name="follow" pos="0.03 -0.30 0.04" xyaxes="1 0 0 0 0.1644 0.9864" fovy="40"/>
               <body name="mount_roll_link" gravcomp="1">
                 <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
                 <!-- Roll about the forearm axis: pi turns the palm-up hand palm-down. -->
@@ -96,10 +117,25 @@
                   <!-- Tilt about the hand x axis; positive sends the fingertips (+z) down. -->
                   <joint name="mount_tilt" class="mount_hinge" axis="1 0 0" range="-1.5708 1.5708"/>
                   <inertial pos="0 -0.015 -0.235" mass="1.0" diaginertia="5.4e-3 5.4e-3 4.5e-4"/>
-                  <!-- Forearm: visual only, so that it never touches the table or the object. -->
-                  <geom class="hand_visual" name="forearm_visual" type="capsule" size="0.03"
-                        fromto="0 -0.015 -0.125 0 -0.015 -0.35" material="forearm"/>
-                  <geom class="hand_visual" name="forearm_cuff" type="cylinder" size="0.036 0.012"
+                  <!-- Forearm: visual only, so that it never touches the table or the object. The
+                       Shadow Hand's motor housing: a black box of rounded section (two boxes and
+                       four edge capsules), an aluminium plate where the wrist leaves it, and the
+                       aluminium base it is mounted on. -->
+                  <geom class="hand_visual" name="forearm_visual" type="box" size="0.036 0.018 0.1"
+                        pos="0 -0.015 -0.25" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_core" type="box" size="0.026 0.028 0.1"
+                        pos="0 -0.015 -0.25" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_edge_1" type="capsule" size="0.01"
+                        fromto="0.026 -0.005 -0.15 0.026 -0.005 -0.35" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_edge_2" type="capsule" size="0.01"
+                        fromto="-0.026 -0.005 -0.15 -0.026 -0.005 -0.35" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_edge_3" type="capsule" size="0.01"
+                        fromto="0.026 -0.025 -0.15 0.026 -0.025 -0.35" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_edge_4" type="capsule" size="0.01"
+                        fromto="-0.026 -0.025 -0.15 -0.026 -0.025 -0.35" material="forearm"/>
+                  <geom class="hand_visual" name="forearm_plate" type="box" size="0.03 0.022 0.004"
+                        pos="0 -0.015 -0.148" material="mount"/>
+                  <geom class="hand_visual" name="forearm_cuff" type="cylinder" size="0.042 0.012"
                         pos="0 -0.015 -0.35" material="mount"/>
                   <body name="wrist" pos="0 -0.011 -0.089" gravcomp="1">
                     <inertial pos="0 0 0" mass="0.1" diaginertia="1.125e-05 1.9e-05 1.9e-05"/>
@@ -107,14 +143,36 @@
                     <joint name="WRJ2" class="wrist" axis="0 1 0" range="-0.523599 0.174533"/>
                     <geom class="hand_collision" name="wrist_collision" type="capsule" size="0.013"
                           fromto="-0.02 0 0 0.02 0 0" material="knuckle"/>
-                    <geom class="hand_visual" name="wrist_neck" type="capsule" size="0.022"
-                          fromto="0 -0.004 -0.005 0 -0.004 -0.04" material="forearm"/>
+                    <geom class="hand_visual" name="wrist_neck" type="capsule" size="0.02"
+                          fromto="0 -0.004 -0.005 0 -0.004 -0.055" material="mount"/>
+                    <geom class="joint_visual" name="wrist_joint" size="0.015 0.024"/>
                     <body name="palm" pos="0 0.011 0.089" gravcomp="1">
                       <inertial pos="0 -0.011 0" mass="0.3" diaginertia="2.571e-04 4.214e-04 1.885e-04"/>
                       <!-- WRJ1: positive flexes the palm toward its normal (+y). -->
                       <joint name="WRJ1" class="wrist" pos="0 -0.011 -0.055" axis="-1 0 0" range="-0.698132 0.488692"/>
                       <geom class="hand_collision" name="palm_collision" type="box"
                             size="0.042 0.011 0.0495" pos="0 -0.011 0"/>
+                      <!-- The palm's visual shell: the flat front is the collision box's face
+                           (y = 0) with rounded corners; the back is domed; the thenar pad
+                           rises under the thumb base; nothing rises above y = 0. -->
+                      <geom class="hand_visual" name="palm_front" type="box" size="0.032 0.0105 0.0495"
+                            pos="0 -0.0112 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_sides" type="box" size="0.042 0.0104 0.0395"
+                            pos="0 -0.0114 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_corner_ff" type="cylinder" size="0.01 0.0105"
+                            pos="0.032 -0.0112 0.0395" zaxis="0 1 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_corner_lf" type="cylinder" size="0.01 0.0105"
+                            pos="-0.032 -0.0112 0.0395" zaxis="0 1 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_corner_th" type="cylinder" size="0.01 0.0105"
+                            pos="0.032 -0.0112 -0.0395" zaxis="0 1 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_corner_wr" type="cylinder" size="0.01 0.0105"
+                            pos="-0.032 -0.0112 -0.0395" zaxis="0 1 0" material="palm_face"/>
+                      <geom class="hand_visual" name="palm_back" type="ellipsoid" size="0.041 0.011 0.05"
+                            pos="0 -0.021 -0.002"/>
+                      <geom class="hand_visual" name="palm_thenar" type="ellipsoid" size="0.014 0.008 0.026"
+                            pos="0.027 -0.0125 -0.02" euler="0 0.5 0"/>
+                      <geom class="hand_visual" name="palm_heel" type="capsule" size="0.012"
+                            fromto="-0.028 -0.013 -0.046 0.02 -0.013 -0.046"/>
                       <site name="palm_center" pos="0 0 0" size="0.004" group="4" rgba="0.1 0.9 0.1 1"/>
                   <!-- First finger (index), thumb side. -->
                   <body name="ffknuckle" pos="0.033 -0.011 0.0495" gravcomp="1">
@@ -125,14 +183,20 @@
                       <inertial pos="0 0 0.0225" mass="0.03" diaginertia="5.812e-06 5.812e-06 1.500e-06"/>
                       <joint name="FFJ3" class="finger" axis="-1 0 0" range="-0.261799 1.570796"/>
                       <geom class="hand_collision" name="ffproximal_collision" type="capsule" size="0.01" fromto="0 0 0 0 0 0.045" material="phalanx"/>
+                      <geom class="phalanx_visual" name="ffproximal_visual" size="0.0088 0.0088 0.0165" pos="0 0 0.0225"/>
+                      <geom class="joint_visual" name="ffj3_visual" size="0.0095 0.0092"/>
                       <body name="ffmiddle" pos="0 0 0.045" gravcomp="1">
                         <inertial pos="0 0 0.0125" mass="0.017" diaginertia="1.230e-06 1.230e-06 6.885e-07"/>
                         <joint name="FFJ2" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                         <geom class="hand_collision" name="ffmiddle_collision" type="capsule" size="0.009" fromto="0 0 0 0 0 0.025" material="phalanx"/>
+                        <geom class="phalanx_visual" name="ffmiddle_visual" size="0.0079 0.0079 0.0075" pos="0 0 0.0125"/>
+                        <geom class="joint_visual" name="ffj2_visual" size="0.0088 0.0086"/>
                         <body name="ffdistal" pos="0 0 0.025" gravcomp="1">
                           <inertial pos="0 0 0.013" mass="0.012" diaginertia="8.680e-07 8.680e-07 3.840e-07"/>
                           <joint name="FFJ1" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                           <geom class="hand_collision" name="ffdistal_collision" type="capsule" size="0.008" fromto="0 0 0 0 0 0.018" material="fingertip"/>
+                          <geom class="joint_visual" name="ffj1_visual" size="0.008 0.0079"/>
+                          <geom class="tip_visual" name="fftip_visual" size="0.0079 0.0079 0.0125" pos="0 0 0.0135"/>
                           <site name="ff_tip" class="tip" pos="0 0 0.026"/>
                         </body>
                       </body>
@@ -147,14 +211,20 @@
                       <inertial pos="0 0 0.0225" mass="0.03" diaginertia="5.812e-06 5.812e-06 1.500e-06"/>
                       <joint name="MFJ3" class="finger" axis="-1 0 0" range="-0.261799 1.570796"/>
                       <geom class="hand_collision" name="mfproximal_collision" type="capsule" size="0.01" fromto="0 0 0 0 0 0.045" material="phalanx"/>
+                      <geom class="phalanx_visual" name="mfproximal_visual" size="0.0088 0.0088 0.0165" pos="0 0 0.0225"/>
+                      <geom class="joint_visual" name="mfj3_visual" size="0.0095 0.0092"/>
                       <body name="mfmiddle" pos="0 0 0.045" gravcomp="1">
                         <inertial pos="0 0 0.0125" mass="0.017" diaginertia="1.230e-06 1.230e-06 6.885e-07"/>
                         <joint name="MFJ2" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                         <geom class="hand_collision" name="mfmiddle_collision" type="capsule" size="0.009" fromto="0 0 0 0 0 0.025" material="phalanx"/>
+                        <geom class="phalanx_visual" name="mfmiddle_visual" size="0.0079 0.0079 0.0075" pos="0 0 0.0125"/>
+                        <geom class="joint_visual" name="mfj2_visual" size="0.0088 0.0086"/>
                         <body name="mfdistal" pos="0 0 0.025" gravcomp="1">
                           <inertial pos="0 0 0.013" mass="0.012" diaginertia="8.680e-07 8.680e-07 3.840e-07"/>
                           <joint name="MFJ1" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                           <geom class="hand_collision" name="mfdistal_collision" type="capsule" size="0.008" fromto="0 0 0 0 0 0.018" material="fingertip"/>
+                          <geom class="joint_visual" name="mfj1_visual" size="0.008 0.0079"/>
+                          <geom class="tip_visual" name="mftip_visual" size="0.0079 0.0079 0.0125" pos="0 0 0.0135"/>
                           <site name="mf_tip" class="tip" pos="0 0 0.026"/>
                         </body>
                       </body>
@@ -169,14 +239,20 @@
                       <inertial pos="0 0 0.0225" mass="0.03" diaginertia="5.812e-06 5.812e-06 1.500e-06"/>
                       <joint name="RFJ3" class="finger" axis="-1 0 0" range="-0.261799 1.570796"/>
                       <geom class="hand_collision" name="rfproximal_collision" type="capsule" size="0.01" fromto="0 0 0 0 0 0.045" material="phalanx"/>
+                      <geom class="phalanx_visual" name="rfproximal_visual" size="0.0088 0.0088 0.0165" pos="0 0 0.0225"/>
+                      <geom class="joint_visual" name="rfj3_visual" size="0.0095 0.0092"/>
                       <body name="rfmiddle" pos="0 0 0.045" gravcomp="1">
                         <inertial pos="0 0 0.0125" mass="0.017" diaginertia="1.230e-06 1.230e-06 6.885e-07"/>
                         <joint name="RFJ2" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                         <geom class="hand_collision" name="rfmiddle_collision" type="capsule" size="0.009" fromto="0 0 0 0 0 0.025" material="phalanx"/>
+                        <geom class="phalanx_visual" name="rfmiddle_visual" size="0.0079 0.0079 0.0075" pos="0 0 0.0125"/>
+                        <geom class="joint_visual" name="rfj2_visual" size="0.0088 0.0086"/>
                         <body name="rfdistal" pos="0 0 0.025" gravcomp="1">
                           <inertial pos="0 0 0.013" mass="0.012" diaginertia="8.680e-07 8.680e-07 3.840e-07"/>
                           <joint name="RFJ1" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                           <geom class="hand_collision" name="rfdistal_collision" type="capsule" size="0.008" fromto="0 0 0 0 0 0.018" material="fingertip"/>
+                          <geom class="joint_visual" name="rfj1_visual" size="0.008 0.0079"/>
+                          <geom class="tip_visual" name="rftip_visual" size="0.0079 0.0079 0.0125" pos="0 0 0.0135"/>
                           <site name="rf_tip" class="tip" pos="0 0 0.026"/>
                         </body>
                       </body>
@@ -194,14 +270,20 @@
                         <inertial pos="0 0 0.0225" mass="0.03" diaginertia="5.812e-06 5.812e-06 1.500e-06"/>
                         <joint name="LFJ3" class="finger" axis="-1 0 0" range="-0.261799 1.570796"/>
                         <geom class="hand_collision" name="lfproximal_collision" type="capsule" size="0.01" fromto="0 0 0 0 0 0.045" material="phalanx"/>
+                      <geom class="phalanx_visual" name="lfproximal_visual" size="0.0088 0.0088 0.0165" pos="0 0 0.0225"/>
+                      <geom class="joint_visual" name="lfj3_visual" size="0.0095 0.0092"/>
                         <body name="lfmiddle" pos="0 0 0.045" gravcomp="1">
                           <inertial pos="0 0 0.0125" mass="0.017" diaginertia="1.230e-06 1.230e-06 6.885e-07"/>
                           <joint name="LFJ2" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                           <geom class="hand_collision" name="lfmiddle_collision" type="capsule" size="0.009" fromto="0 0 0 0 0 0.025" material="phalanx"/>
+                        <geom class="phalanx_visual" name="lfmiddle_visual" size="0.0079 0.0079 0.0075" pos="0 0 0.0125"/>
+                        <geom class="joint_visual" name="lfj2_visual" size="0.0088 0.0086"/>
                           <body name="lfdistal" pos="0 0 0.025" gravcomp="1">
                             <inertial pos="0 0 0.013" mass="0.012" diaginertia="8.680e-07 8.680e-07 3.840e-07"/>
                             <joint name="LFJ1" class="finger" axis="-1 0 0" range="0.000000 1.570796"/>
                             <geom class="hand_collision" name="lfdistal_collision" type="capsule" size="0.008" fromto="0 0 0 0 0 0.018" material="fingertip"/>
+                          <geom class="joint_visual" name="lfj1_visual" size="0.008 0.0079"/>
+                          <geom class="tip_visual" name="lftip_visual" size="0.0079 0.0079 0.0125" pos="0 0 0.0135"/>
                             <site name="lf_tip" class="tip" pos="0 0 0.026"/>
                           </body>
                         </body>
@@ -215,11 +297,15 @@
                     <!-- THJ5: rotation about the thumb's rest axis; positive swings the raised thumb across
                          the palm (opposition). -->
                     <joint name="THJ5" class="thumb" axis="0 0 1" range="-1.047198 1.047198"/>
+                    <geom class="hand_visual" name="thbase_visual" type="cylinder" size="0.0105 0.009"
+                          pos="0 0 -0.002" material="knuckle"/>
                     <body name="thproximal" gravcomp="1">
                       <inertial pos="0 0 0.019" mass="0.03" diaginertia="4.517e-06 4.517e-06 1.815e-06"/>
                       <!-- THJ4: positive lifts the thumb out of the palm plane toward the palm side (+y). -->
                       <joint name="THJ4" class="thumb" axis="-1 0 0" range="0.000000 1.221730"/>
                       <geom class="hand_collision" name="thproximal_collision" type="capsule" size="0.011" fromto="0 0 0 0 0 0.038" material="phalanx"/>
+                      <geom class="phalanx_visual" name="thproximal_visual" size="0.0097 0.0097 0.013" pos="0 0 0.021"/>
+                      <geom class="joint_visual" name="thj4_visual" size="0.0115 0.0105"/>
                       <body name="thhub" pos="0 0 0.038" gravcomp="1">
                         <inertial pos="0 0 0" mass="0.008" diaginertia="3.200e-07 3.200e-07 3.200e-07"/>
                         <joint name="THJ3" class="thumb" axis="-1 0 0" range="-0.209440 0.209440"/>
@@ -230,10 +316,13 @@
                                the fingers (across the palm when opposed). -->
                           <joint name="THJ2" class="thumb" axis="0 -1 0" range="-0.698132 0.698132"/>
                           <geom class="hand_collision" name="thmiddle_collision" type="capsule" size="0.0095" fromto="0 0 0 0 0 0.032" material="phalanx"/>
+                          <geom class="phalanx_visual" name="thmiddle_visual" size="0.0084 0.0084 0.011" pos="0 0 0.017"/>
                           <body name="thdistal" pos="0 0 0.032" gravcomp="1">
                             <inertial pos="0 0 0.0135" mass="0.012" diaginertia="9.720e-07 9.720e-07 4.860e-07"/>
                             <joint name="THJ1" class="thumb" axis="0 -1 0" range="-0.261799 1.570796"/>
                             <geom class="hand_collision" name="thdistal_collision" type="capsule" size="0.009" fromto="0 0 0 0 0 0.018000000000000002" material="fingertip"/>
+                            <geom class="joint_visual" name="thj1_visual" size="0.0088 0.0088" zaxis="0 1 0"/>
+                            <geom class="tip_visual" name="thtip_visual" size="0.0089 0.0089 0.0135" pos="0 0 0.0135"/>
                             <site name="th_tip" class="tip" pos="0 0 0.027"/>
                           </body>
                         </body>

@@ -32,8 +32,10 @@ __all__ = [
     "GRASP_THUMB_RELEASE",
     "GRAVITY",
     "HAND_ACTUATORS",
+    "HAND_COLLISION_GROUP",
     "HAND_HOME_POS",
     "HAND_JOINTS",
+    "HAND_VISUAL_GROUP",
     "HELD_GAIN",
     "OBJECT_BODY",
     "OBJECT_JOINT",
@@ -153,6 +155,10 @@ HAND_ACTUATORS: Final[tuple[str, ...]] = (
 PALM_BODY: Final[str] = "palm"
 #: The palm's collision box; its +y face is the flat palm surface.
 PALM_GEOM: Final[str] = "palm_collision"
+#: Geom group of the hand's visual-only geoms (no contact, no mass), drawn in pictures ...
+HAND_VISUAL_GROUP: Final[int] = 1
+#: ... and of its collision geoms, which pictures (groups 0-2) do not draw.
+HAND_COLLISION_GROUP: Final[int] = 3
 #: The hand frame (see module docstring).
 PALM_SITE: Final[str] = "palm_center"
 #: Fingertip sites, one per finger, in FINGERS order.

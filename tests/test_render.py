@@ -15,9 +15,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from palm_roll_env.constants import CAMERAS, PALM_SITE
+from palm_roll_env.catalogue import get_prism
+from palm_roll_env.constants import CAMERAS, HAND_COLLISION_GROUP, HAND_VISUAL_GROUP, PALM_SITE
 from palm_roll_env.palm_roll import PalmRollEnv
 from palm_roll_env.rendering import RENDER_MODES
+from palm_roll_env.scene import build_spec
 from tests.conftest import ROOT
 
 SIZE = {"width": 64, "height": 48}
@@ -129,7 +131,8 @@ def test_depth_frames_are_metres_finite_positive_and_match_a_ray_cast(
     cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
     axis = -data.cam_xmat[cam].reshape(3, 3)[:, 2]  # cameras look along their -z
     geom = np.array([-1], dtype=np.int32)
-    hit = mujoco.mj_ray(model, data, data.cam_xpos[cam], axis, None, 1, -1, geom)
+    drawn = np.array([1, 1, 1, 0, 0, 0], dtype=np.uint8)  # the geom groups pictures show
+    hit = mujoco.mj_ray(model, data, data.cam_xpos[cam], axis, drawn, 1, -1, geom)
     assert geom[0] >= 0
     assert depth[24, 32] == pytest.approx(hit, rel=1e-3)
     # Nearer things are nearer: the table under the hand is farther away than the hand.
@@ -219,3 +222,62 @@ def test_the_follow_camera_keeps_the_palm_centre_where_it_is_in_the_picture(
     moved = _palm_in_camera(palm_up, "side") - _palm_in_camera(palm_down, "side")
     assert np.linalg.norm(moved) > 0.05  # the fixed side camera sees the palm move
     np.testing.assert_allclose(up, down, atol=2e-3)
+
+
+# --- the hand's visual-only geoms -------------------------------------------------------------
+def _hand_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Geoms on bodies that move with the hand (not the world's, not the object's)."""
+    obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "object")
+    body = model.geom_bodyid
+    return np.flatnonzero((model.body_weldid[body] != 0) & (body != obj))
+
+
+def test_the_hand_visual_geoms_take_part_in_no_contact() -> None:
+    model = PalmRollEnv().model
+    hand = _hand_geoms(model)
+    visual = hand[model.geom_group[hand] == HAND_VISUAL_GROUP]
+    collision = hand[model.geom_group[hand] == HAND_COLLISION_GROUP]
+    assert len(visual) > 40 and len(collision) == 17
+    assert np.all(model.geom_contype[visual] == 0) and np.all(model.geom_conaffinity[visual] == 0)
+    # Every hand geom that can touch anything is a collision geom, hidden in pictures.
+    touching = hand[(model.geom_contype[hand] != 0) | (model.geom_conaffinity[hand] != 0)]
+    np.testing.assert_array_equal(np.sort(touching), np.sort(collision))
+    assert not any(model.geom_group[hand] == 0)
+
+
+def test_the_hand_visual_geoms_add_no_mass_and_leave_the_physics_as_it_was() -> None:
+    spec = build_spec(get_prism("cube"))
+    full = spec.compile()
+    for geom in [g for g in spec.geoms if g.group == HAND_VISUAL_GROUP]:
+        spec.delete(geom)
+    bare = spec.compile()
+    assert bare.ngeom < full.ngeom - 40
+    for name in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_subtreemass"):
+        np.testing.assert_array_equal(getattr(full, name), getattr(bare, name), err_msg=name)
+    # The collision geoms, in the same order, with the same shapes and contact parameters.
+    kept = [g for g in range(full.ngeom) if full.geom_group[g] != HAND_VISUAL_GROUP]
+    for name in (
+        "geom_type",
+        "geom_size",
+        "geom_pos",
+        "geom_quat",
+        "geom_friction",
+        "geom_contype",
+        "geom_conaffinity",
+        "geom_solref",
+        "geom_bodyid",
+    ):
+        np.testing.assert_array_equal(getattr(full, name)[kept], getattr(bare, name), err_msg=name)
+    # The same steps from the same state: the palm-down hand pressed onto the table, the cube
+    # (at the world origin) on the floor.
+    states = []
+    for model in (full, bare):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        for joint, value in (("mount_roll", np.pi), ("mount_z", -0.2)):
+            data.qpos[model.joint(joint).qposadr[0]] = value
+            data.ctrl[model.actuator(f"A_{joint}").id] = value - 0.01
+        mujoco.mj_step(model, data, nstep=200)
+        assert data.ncon >= 3  # hand-table and cube-floor contacts
+        states.append(np.concatenate([data.qpos, data.qvel, data.qacc, [data.ncon]]))
+    np.testing.assert_array_equal(states[0], states[1])
