@@ -281,3 +281,79 @@ def test_the_hand_visual_geoms_add_no_mass_and_leave_the_physics_as_it_was() -> 
         assert data.ncon >= 3  # hand-table and cube-floor contacts
         states.append(np.concatenate([data.qpos, data.qvel, data.qacc, [data.ncon]]))
     np.testing.assert_array_equal(states[0], states[1])
+
+
+# --- the demo's files and summary ---------------------------------------------------------------
+def test_the_demo_names_its_files_after_the_environment() -> None:
+    from benchmarks.demo import default_files
+
+    assert default_files("GraspRoll-v0") == ("grasp_roll_episode.gif", "grasp_roll_tilt.png")
+    assert default_files("palm_roll_env:GraspRoll-v0")[0] == "grasp_roll_episode.gif"
+    assert default_files("PalmRoll-v0") == ("palm_roll_episode.gif", "palm_roll_tilt.png")
+
+
+def _grasp_result() -> Any:
+    from benchmarks.demo import DemoResult
+
+    row = {
+        "controller": "expert-grasp",
+        "env_id": "GraspRoll-v0",
+        "prism": "cube",
+        "initial_face": 0,
+        "target_face": 3,
+        "seed": 3,
+        "faces_rolled": 1,
+        "faces": 3,
+        "final_face": 3,
+        "success": True,
+        "end_reason": "success",
+        "steps": 7,
+        "wall_seconds": 1.0,
+        "time_to_success": 0.07,
+    }
+    # On the table (face 2 seen from the palm-down hand), lifted, held, landed on face 2, one
+    # roll to face 3; the readings while held do not count as rolls.
+    return DemoResult(
+        row=row,
+        times=[0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07],
+        faces=[2, 2, 1, 2, 2, 2, 3, 3],
+        heights=[0.42, 0.42, 0.45, 0.5, 0.6, 0.6, 0.6, 0.6],
+        on_hand=[False, False, False, False, True, True, False, True],
+        touching=[False, True, True, True, True, True, True, True],
+        n_faces=4,
+    )
+
+
+def test_the_grasp_demo_summary_tells_the_phases_of_the_task() -> None:
+    text = _grasp_result().summary()
+    assert "faces rolled" not in text
+    assert "on the table on face 0; lifted off it at 0.02 s" in text
+    assert "resting on the palm from 0.04 s, on face 2" in text
+    assert "rolled on the palm: 1 face (final face 3, target 3)" in text
+    assert "success: yes" in text
+
+
+def test_an_mp4_without_the_video_extra_fails_in_one_line_before_the_episode(
+    tmp_path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from benchmarks.cli import main
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import raises ImportError
+    out = tmp_path / "episode.mp4"
+    assert main(["demo", "--out", str(out), "--plot", str(tmp_path / "t.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "pip install 'palm-roll-env[video]'" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_mp4_is_written_through_imageio_ffmpeg(tmp_path) -> None:
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio.v3 as iio
+
+    from benchmarks.demo import write_video
+
+    frames = [np.full((49, 65, 3), 40 * i, dtype=np.uint8) for i in range(5)]
+    path = write_video(frames, tmp_path / "clip.mp4", fps=25.0)
+    video = iio.imread(path)
+    assert video.shape == (5, 48, 64, 3)  # cropped to even sizes for H.264
