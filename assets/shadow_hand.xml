@@ -101,12 +101,12 @@
               <!-- "follow": a camera that follows the hand. It rides on the mount after the yaw and
                    before the roll and tilt, with its origin at the palm centre: it keeps the hand
                    framed while the mount moves and yaws, and does not turn with the hand's roll
-                   (palm-down to palm-up) or tilt. It looks along +y of this frame from 0.3 m,
+                   (palm-down to palm-up) or tilt. It looks along +y of this frame from 0.32 m,
                    slightly above the palm: at the little-finger side of the palm-up hand (the
                    rolling plane, fingertips to the right, as the side camera shows it), at the
                    thumb side of the palm-down hand (the grasp), and into the palm halfway
                    through the turn. -->
-              <camera name="follow" pos="0.03 -0.30 0.04" xyaxes="1 0 0 0 0.1644 0.9864" fovy="40"/>
+              <camera name="follow" pos="0.03 -0.32 0.05" xyaxes="1 0 0 0 0.1393 0.9903" fovy="40"/>
               <body name="mount_roll_link" gravcomp="1">
                 <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
                 <!-- Roll about the forearm axis: pi turns the palm-up hand palm-down. -->
