@@ -46,6 +46,7 @@ __all__ = [
     "plot_tilt",
     "run",
     "run_demo",
+    "write_phases",
     "write_video",
 ]
 
@@ -95,6 +96,7 @@ class DemoResult:
         touching: Whether the object touched the hand, at those times.
         frames: Video frames written.
         n_faces: Resting faces of the simulated object.
+        phases: Path of the phase pictures, or None.
     """
 
     row: dict[str, Any]
@@ -108,17 +110,22 @@ class DemoResult:
     touching: list[bool] = field(default_factory=list)
     frames: int = 0
     n_faces: int = 0
+    phases: Path | None = None
+
+    @property
+    def lifted_index(self) -> int | None:
+        """Index (into ``times``) of the first reading with the object :data:`LIFT_HEIGHT`
+        above its start, or None."""
+        if not self.heights:
+            return None
+        start = self.heights[0]
+        return next((i for i, z in enumerate(self.heights) if z > start + LIFT_HEIGHT), None)
 
     @property
     def lifted_at(self) -> float | None:
         """Time (s) the object first rose :data:`LIFT_HEIGHT` above its start, or None."""
-        if not self.heights:
-            return None
-        start = self.heights[0]
-        return next(
-            (t for t, z in zip(self.times, self.heights, strict=True) if z > start + LIFT_HEIGHT),
-            None,
-        )
+        index = self.lifted_index
+        return None if index is None else self.times[index]
 
     @property
     def landed_at(self) -> int | None:
@@ -157,7 +164,43 @@ class DemoResult:
             lines.append(f"  video: {self.video} ({self.frames} frames)")
         if self.plot is not None:
             lines.append(f"  tilt plot: {self.plot}")
+        if self.phases is not None:
+            lines.append(f"  phase pictures: {self.phases}")
         return "\n".join(lines)
+
+    def phase_steps(self) -> list[tuple[str, int]]:
+        """The moments a picture of the episode should show, as (label, index into ``times``).
+
+        GraspRoll-v0: the grasp (the object lifted off the table), the turn palm-up (halfway
+        from the lift to the landing), the drop (the object first resting on the palm), the
+        roll (the largest palm tilt after the landing) and the end. PalmRoll-v0: the start,
+        each change of the resting face, the end. Moments that did not happen are left out.
+        """
+        if not self.times:
+            return []
+        last = len(self.times) - 1
+        end = (f"end: face {self.faces[last]}", last)
+        if not str(self.row.get("env_id", "")).split(":")[-1].startswith("GraspRoll"):
+            changes = [
+                (f"rolled to face {self.faces[i]}", i)
+                for i in range(1, last + 1)
+                if self.faces[i] != self.faces[i - 1] and self.touching[i]
+            ]
+            return [(f"start: face {self.faces[0]}", 0), *changes, end]
+        moments: list[tuple[str, int]] = []
+        lift = self.lifted_index
+        landed = self.landed_at
+        if lift is not None:
+            moments.append(("grasp", lift))
+        if lift is not None and landed is not None and landed > lift:
+            moments.append(("turn palm-up", (lift + landed) // 2))
+        if landed is not None:
+            moments.append((f"drop: face {self.faces[landed]}", landed))
+            after = range(landed, last + 1)
+            tilt = max(after, key=lambda i: abs(self.tilts[i]))
+            if abs(self.tilts[tilt]) > 0.05 and tilt not in (landed, last):
+                moments.append(("roll", tilt))
+        return [*moments, end]
 
     def _progress_lines(self) -> list[str]:
         """What the object did: faces rolled (PalmRoll), or the grasp task's phases."""
@@ -210,6 +253,38 @@ def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike[str], fps:
     return out
 
 
+def write_phases(
+    frames: Sequence[np.ndarray],
+    moments: Sequence[tuple[str, int]],
+    frame_every: int,
+    path: str | os.PathLike[str],
+    title: str = "",
+) -> Path:
+    """One labelled panel per moment (label, step index) from the video's ``frames`` (one
+    every ``frame_every`` steps; the nearest frame at or before each step), side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    height, width = frames[0].shape[:2]
+    fig, axes = plt.subplots(
+        1, len(moments), figsize=(2.6 * len(moments), 2.6 * height / width + 0.5), squeeze=False
+    )
+    for ax, (label, step) in zip(axes[0], moments, strict=True):
+        ax.imshow(frames[min(step // frame_every, len(frames) - 1)])
+        ax.set_title(label, fontsize=10)
+        ax.set_axis_off()
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
 def plot_tilt(
     times: Sequence[float],
     tilts: Sequence[float],
@@ -256,6 +331,7 @@ def run_demo(
     max_episode_steps: int | None = None,
     camera: str | None = None,
     progress: TextIO | None = None,
+    phases: str | os.PathLike[str] | None = None,
 ) -> DemoResult:
     """Play one episode of ``controller`` and write its video and tilt plot.
 
@@ -272,6 +348,8 @@ def run_demo(
         max_episode_steps: Override of the registered time limit.
         camera: Scene camera of the video; None takes :data:`DEFAULT_CAMERA`.
         progress: Where to print a progress line every simulated second; None prints none.
+        phases: PNG path of labelled pictures of the episode's moments
+            (:meth:`DemoResult.phase_steps`, taken from the video's frames); None draws none.
 
     Raises:
         ValueError: a bad argument, or an MP4 asked for without imageio-ffmpeg (before the
@@ -291,6 +369,8 @@ def run_demo(
     plot = default_plot if plot == "" else plot
     if video is not None:
         _check_video_writer(video)
+    if phases is not None and video is None:
+        raise ValueError("the phase pictures are taken from the video's frames; give a video")
     check_controller(controller)
     kwargs = dict(DEFAULT_KWARGS if env_kwargs is None else env_kwargs)
     cell = Cell.make(controller, env_id, max_episode_steps=max_episode_steps, **kwargs)
@@ -346,6 +426,10 @@ def run_demo(
         dt = (result.times[-1] - result.times[0]) / max(len(result.times) - 1, 1)
         result.video = write_video(frames, video, fps=1.0 / (dt * frame_every))
         result.frames = len(frames)
+        if phases is not None:
+            result.phases = write_phases(
+                frames, result.phase_steps(), frame_every, phases, title=title
+            )
     if plot is not None:
         result.plot = plot_tilt(result.times, result.tilts, result.faces, plot, title)
     return result
@@ -384,6 +468,12 @@ def add_parser(subparsers: Any) -> None:
         default="",
         help="tilt plot PNG (default: palm_roll_tilt.png, grasp_roll_tilt.png on GraspRoll-v0)",
     )
+    parser.add_argument(
+        "--phases",
+        default=None,
+        help="also write a PNG of labelled frames: grasp, turn, drop, roll, end on GraspRoll-v0; "
+        "start, each roll, end on PalmRoll-v0 (default: none)",
+    )
     parser.add_argument("--width", type=int, default=320, help="frame width, px (default: 320)")
     parser.add_argument("--height", type=int, default=240, help="frame height, px (default: 240)")
     parser.add_argument(
@@ -415,6 +505,7 @@ def run(args: argparse.Namespace) -> int:
             frame_every=args.frame_every,
             camera=args.camera,
             progress=sys.stderr,
+            phases=args.phases,
         )
     except (ValueError, gym.error.Error) as exc:
         print(f"palm-roll-bench demo: {exc}", file=sys.stderr)

@@ -357,3 +357,15 @@ def test_an_mp4_is_written_through_imageio_ffmpeg(tmp_path) -> None:
     path = write_video(frames, tmp_path / "clip.mp4", fps=25.0)
     video = iio.imread(path)
     assert video.shape == (5, 48, 64, 3)  # cropped to even sizes for H.264
+
+
+def test_the_grasp_demo_pictures_the_grasp_the_turn_the_drop_the_roll_and_the_end() -> None:
+    result = _grasp_result()
+    result.tilts = [0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.1, 0.0]
+    assert result.phase_steps() == [
+        ("grasp", 2),
+        ("turn palm-up", 3),
+        ("drop: face 2", 4),
+        ("roll", 5),
+        ("end: face 3", 7),
+    ]
