@@ -14,6 +14,8 @@ if not os.environ.get("DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 from palm_roll_env.catalogue import CATALOGUE, get_prism, prism_names
+from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.perturbation import Perturbation
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import CycleGeometry, Face, PrismSpec
 from palm_roll_env.randomization import Randomization
