@@ -16,7 +16,9 @@ base THJ5 out of the way, the fingers' side joints J4 staying where they are, wh
 slides along its palm plane by what the transport left over, and levels the palm unless the
 held object is turned toward the next face, :meth:`ExpertPolicy._keep_tilt`), ``settle``
 (the palm levels again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
-corrections). On PalmRoll-v0 it starts at ``roll``.
+corrections). On PalmRoll-v0 it starts at ``roll``; in PalmRoll-v0's default
+``action_mode="tilt"`` (a one-number action) it acts through ``env.unwrapped.tilt_action``:
+the palm expert's tilt alone, without the finger corrections, which that mode cannot command.
 
 What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing``):
 
@@ -76,7 +78,8 @@ What the release learned from rendered episodes (cube, 0.1 and 1 kg):
 
 It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
 only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
-the action map ``tilt_action``), and acts only through the full-mode action.
+the action map ``tilt_action``), and acts through the full-mode action (or, in tilt mode,
+the tilt action).
 """
 
 from __future__ import annotations
@@ -163,9 +166,17 @@ class ExpertPolicy:
     """Grasp, turn, drop and roll: the paper's expert over all phases.
 
     Args:
-        env: The environment (GraspRoll-v0 or PalmRoll-v0, wrapped or not).
-        corrections: Whether the fingers correct overshoot and deviation while rolling.
+        env: The environment (GraspRoll-v0 or PalmRoll-v0, wrapped or not). In
+            ``action_mode="tilt"`` (PalmRoll-v0's default) only the roll is possible: the
+            policy commands the palm tilt and the fingers hold their pose.
+        corrections: Whether the fingers correct overshoot and deviation while rolling
+            (full action mode only).
         epsilon: Impact coefficient model of the palm expert (see PalmExpert).
+        grip_force: Grip force (N) of the holding torques of eqs. 9-12 while grasped.
+
+    Raises:
+        ValueError: The environment's action is neither the full action (one entry per
+            actuator) nor the one-number tilt action.
     """
 
     def __init__(
@@ -190,6 +201,16 @@ class ExpertPolicy:
         self._memory: list[dict[str, Any] | None] = []
         spot = getattr(base, "drop_spot", None)
         self.drop_spot = tuple(GRASP_DROP_SPOT if spot is None else spot)
+        shape = tuple(base.action_space.shape or ())
+        n_full = len(self.kin.ctrl_mid)
+        if shape not in ((n_full,), (1,)):
+            raise ValueError(
+                f"ExpertPolicy needs action_mode='full' (action shape ({n_full},)) or, on "
+                f"PalmRoll-v0, action_mode='tilt' (shape (1,)); this environment takes {shape}"
+            )
+        #: Tilt mode: the one-number action of ``env.unwrapped.tilt_action``; roll only.
+        self._tilt_only = shape == (1,)
+        self._tilt_action = base.tilt_action if self._tilt_only else None
 
     # --- the SB3 contract ------------------------------------------------------------------
     def predict(
@@ -208,11 +229,15 @@ class ExpertPolicy:
         if len(self._memory) != n:
             self._memory = [None] * n
         starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
-        actions = np.empty((n, len(self.kin.ctrl_mid)), dtype=np.float32)
+        width = 1 if self._tilt_only else len(self.kin.ctrl_mid)
+        actions = np.empty((n, width), dtype=np.float32)
         for i in range(n):
             if starts.reshape(-1)[i] or self._memory[i] is None:
                 self._memory[i] = self._new_memory(obs[i], goals[i])
-            actions[i] = self._act(self._memory[i], obs[i])
+            if self._tilt_only:
+                actions[i] = self._tilt_act(self._memory[i], obs[i])
+            else:
+                actions[i] = self._act(self._memory[i], obs[i])
         return (actions[0] if single else actions), None
 
     def reset(self) -> None:
@@ -265,6 +290,16 @@ class ExpertPolicy:
         memory["phase"] = phase
         memory["t"] = 0.0
         memory["from"] = dict(joints)
+
+    def _tilt_act(self, memory: dict[str, Any], obs: FloatArray) -> NDArray[np.float32]:
+        """Tilt mode: the palm expert's tilt as the one-number action (the fingers hold)."""
+        if memory["phase"] != "roll":
+            raise ValueError(
+                "ExpertPolicy in action_mode='tilt' can only roll an object on the palm-up "
+                "hand (PalmRoll-v0); the grasp needs action_mode='full'"
+            )
+        memory["t"] += self.dt
+        return self._tilt_action(self.palm.tilt(memory["palm"], obs))  # type: ignore[misc]
 
     # --- the state machine -----------------------------------------------------------------
     def _act(self, memory: dict[str, Any], obs: FloatArray) -> NDArray[np.float32]:

@@ -145,3 +145,27 @@ def test_the_palm_keeps_its_drop_tilt_only_for_an_object_held_turned_toward_the_
     assert face == (2 if abs(degrees) < 36.0 else 3)
     assert policy._keep_tilt(memory) is keep
     env.close()
+
+
+def test_in_palm_rolls_default_tilt_mode_the_expert_rolls_the_cube_two_faces() -> None:
+    env = gym.make("palm_roll_env:PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
+    assert env.unwrapped.action_mode == "tilt"
+    policy = ExpertPolicy(_Wrapped(env))  # type: ignore[arg-type]
+    obs, info = env.reset(seed=0)
+    start, terminated, truncated = True, False, False
+    while not (terminated or truncated):
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        assert action.shape == (1,) and action.dtype == np.float32
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+    assert policy.phase() == "roll"
+    assert info["is_success"] and int(info["resting_face"]) == 2
+    env.close()
+
+
+def test_the_expert_refuses_an_action_that_is_neither_full_nor_tilt() -> None:
+    env = gym.make("palm_roll_env:PalmRoll-v0", prism="cube")
+    env.unwrapped.action_space = gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+    with pytest.raises(ValueError, match=r"action_mode='full'.*takes \(3,\)"):
+        ExpertPolicy(env)
+    env.close()
