@@ -47,7 +47,8 @@ class GraspRollEnv(RollEnv):
 
     ``"full"`` only (the default here): a ``Box(-1, 1, (26,), float32)`` of position targets
     for the 6 arm-mount and 20 hand actuators, mapped linearly onto their control ranges, in
-    the order of the PalmRoll-v0 table.
+    the order of the PalmRoll-v0 table. Entries beyond [-1, 1] are clipped; a NaN or infinite
+    entry raises ValueError naming it.
 
     ## Starting State
 

@@ -48,7 +48,8 @@ class PalmRollEnv(RollEnv):
     The commanded tilt moves toward the action's target by at most ``max_tilt_rate`` rad/s
     (a step change would slam the palm and throw the object), in both modes; every other
     actuator holds the palm-up pose. ``env.unwrapped.tilt_action(theta)`` gives the action for
-    a tilt in rad, in either mode.
+    a tilt in rad, in either mode. Entries beyond [-1, 1] are clipped; a NaN or infinite entry
+    raises ValueError naming it.
 
     ``"full"`` -- shape (26,): the position targets of every actuator, in this order:
 

@@ -604,19 +604,25 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return obs, reward, bool(unstable or dropped or info["is_success"]), False, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
-        """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0); ``a`` is kept.
+        """Write the controls of action ``a`` (clipped to [-1, 1]); ``a`` is kept.
+
+        A NaN or infinite entry raises ValueError naming the entries (nothing is written).
 
         The action's entries are read as Python floats (a float32 entry widens exactly), clipped
         and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
         rounds them, in the order of MuJoCo's ctrl, which then takes them in one write.
         """
+        if not np.isfinite(a).all():
+            bad = np.flatnonzero(~np.isfinite(a))
+            raise ValueError(
+                f"action entries {bad.tolist()} are not finite ({a[bad].tolist()}); "
+                "give finite numbers (they are clipped to [-1, 1])"
+            )
         tilt_step = self._tilt_step
         if self._full:
             values = self._to_ctrl_order(a.tolist())
-            # Within [-1, 1] and no NaN (a NaN makes the sum NaN): no entry needs clipping.
-            total = sum(values)
-            if total != total or min(values) < -1.0 or max(values) > 1.0:
-                values = [0.0 if x != x else (1.0 if x > 1.0 else max(x, -1.0)) for x in values]
+            if min(values) < -1.0 or max(values) > 1.0:
+                values = [1.0 if x > 1.0 else max(x, -1.0) for x in values]
             # x * half + mid, entry by entry in C (map), not in bytecode.
             scaled = map(operator.mul, values, self._half_ctrl_order)
             ctrl = list(map(operator.add, scaled, self._mid_ctrl_order))
@@ -628,7 +634,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
-        x = 0.0 if x != x else (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))
+        x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
         change = self._tilt_mid + x * self._tilt_half - self._tilt_target

@@ -620,22 +620,33 @@ def test_a_diverged_simulation_ends_the_episode_with_the_last_healthy_observatio
     assert not terminated
 
 
-def test_a_huge_or_nan_full_action_is_clipped_not_propagated(
+def test_a_huge_full_action_is_clipped_and_a_non_finite_one_raises_naming_its_entries(
     make: Callable[..., gym.Env],
 ) -> None:
     env = make("PalmRoll-v0", action_mode="full")
     u = env.unwrapped
     env.reset(seed=0)
-    obs, reward, *_ = env.step(np.full(26, np.nan, dtype=np.float32))
-    assert np.all(np.isfinite(obs["observation"])) and np.isfinite(reward)
     sim = u.sim
+    before = sim.data.ctrl.copy()
+    action = np.zeros(26, dtype=np.float32)
+    action[[3, 7]] = np.nan, np.inf
+    with pytest.raises(ValueError, match=r"entries \[3, 7\] are not finite"):
+        env.step(action)
+    np.testing.assert_array_equal(sim.data.ctrl, before)  # nothing was written
     env.step(np.full(26, 1e6, dtype=np.float32))
     ctrl = sim.data.ctrl[sim.actuator_ids]
     others = np.arange(len(ctrl)) != TILT
     np.testing.assert_allclose(ctrl[others], sim.ctrl_high[others])
-    # The tilt is rate-limited in full mode too (the docstring: "in both modes"); the NaN step
-    # commanded the middle of the range, 0 rad, so only one step of tilt was taken.
+    # The tilt is rate-limited in full mode too (the docstring: "in both modes"): one step of
+    # tilt from the level palm.
     assert ctrl[TILT] == pytest.approx(u.max_tilt_rate * u.dt)
+
+
+def test_a_nan_tilt_action_raises(make: Callable[..., gym.Env]) -> None:
+    env = make("PalmRoll-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"entries \[0\] are not finite \(\[nan\]\)"):
+        env.step(np.array([np.nan], dtype=np.float32))
 
 
 def test_the_tilt_action_in_full_mode_holds_the_starting_pose_of_every_other_actuator(

@@ -219,9 +219,8 @@ def test_a_full_action_writes_the_array_formulas_controls_exactly() -> None:
     rng = np.random.default_rng(3)
     for scale in (0.5, 1.0, 3.0):  # within the range, at its edge, clipped
         action = (scale * rng.uniform(-1, 1, 26)).astype(np.float32)
-        action[4] = np.nan
         env._apply_action(action)
-        x = np.nan_to_num(np.clip(action.astype(np.float64), -1.0, 1.0))
+        x = np.clip(action.astype(np.float64), -1.0, 1.0)
         expected = x * env._ctrl_half + env._ctrl_mid
         written = sim.data.ctrl[sim.actuator_ids]
         others = np.arange(26) != ARM_JOINTS.index("mount_tilt")  # the rate-limited one
