@@ -9,18 +9,26 @@
     palm-roll-bench fig7 --out fig7.png
     palm-roll-bench perf --out perf.json [--quick]
     palm-roll-bench landing --prisms cube star --masses 0.1 1.0 --seeds 5
+    palm-roll-bench --version
 
 (``python -m benchmarks.cli`` is the same.) A bad option or argument ends the command with one
-line on stderr and exit status 2; nothing is run.
+line on stderr and exit status 2; nothing is run and nothing is written. A failure while running
+is one line and exit status 1 (``PALM_ROLL_BENCH_TRACEBACK=1`` shows the traceback); a
+results file it created and left empty is removed.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from importlib import metadata
 from pathlib import Path
 from typing import Any, NoReturn
+
+import gymnasium as gym
 
 from benchmarks import demo, landing, record, soak, train
 from benchmarks.arguments import count, json_object, non_negative_int, number
@@ -43,6 +51,8 @@ from benchmarks.grid import (
 from benchmarks.ray_backend import add_arguments as add_backend_arguments
 from benchmarks.ray_backend import run_grid_backend
 from benchmarks.report import success_table, write_report
+from palm_roll_env.catalogue import prism_names
+from palm_roll_env.registration import ENVIRONMENTS
 
 __all__ = ["main"]
 
@@ -60,9 +70,25 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message} (see --help)")
 
 
+def _version() -> str:
+    """The installed distribution's version (the package's own when run from a checkout)."""
+    try:
+        return metadata.version("palm-roll-env")
+    except metadata.PackageNotFoundError:
+        from palm_roll_env import __version__
+
+        return __version__
+
+
 def _build_parser() -> _Parser:
     parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0] if __doc__ else None)
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s {_version()}", help="print the version"
+    )
+    commands = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, metavar="COMMAND"
+    )
+    envs = ", ".join(ENVIRONMENTS)
 
     ev = commands.add_parser("evaluate", help="run a grid of episodes, print the success table")
     ev.add_argument("--preset", choices=sorted(PRESETS), help="a named grid (fixes the axes)")
@@ -86,10 +112,17 @@ def _build_parser() -> _Parser:
         help=f"--preset generalization: family prisms ({GENERALIZATION_FAMILY_SIZE})",
     )
     ev.add_argument(
-        "--prisms", nargs="+", metavar="NAME", help="catalogue or family:<seed>:<i> prisms (cube)"
+        "--prisms",
+        nargs="+",
+        metavar="NAME",
+        help=f"catalogue prisms: {', '.join(prism_names())}, or family:<seed>:<i> (default cube)",
     )
     ev.add_argument(
-        "--faces", nargs="+", type=count, metavar="N", help="faces to roll from face 0 (2)"
+        "--faces",
+        nargs="+",
+        type=count,
+        metavar="N",
+        help="faces to roll from face 0, 1 to the prism's number of faces - 1 (default 2)",
     )
     ev.add_argument(
         "--masses", nargs="+", type=number, metavar="KG", help="object masses (the prism's)"
@@ -100,7 +133,9 @@ def _build_parser() -> _Parser:
     ev.add_argument(
         "--noise", nargs="+", type=number, metavar="M", help="vision noise std in m (0)"
     )
-    ev.add_argument("--env-id", default=DEFAULT_ENV_ID, help=f"environment id ({DEFAULT_ENV_ID})")
+    ev.add_argument(
+        "--env-id", default=DEFAULT_ENV_ID, help=f"environment id: {envs} ({DEFAULT_ENV_ID})"
+    )
     ev.add_argument(
         "--env-kwargs",
         type=json_object,
@@ -135,16 +170,28 @@ def _build_parser() -> _Parser:
     )
 
     fig = commands.add_parser("fig7", help="the paper's Fig. 7 (palm tilt over time) as a PNG")
-    fig.add_argument("--out", type=Path, default=Path("fig7.png"), metavar="FILE")
-    fig.add_argument("--seed", type=non_negative_int, default=0)
-    fig.add_argument("--max-steps", type=count, metavar="N", help="episode step limit")
     fig.add_argument(
-        "--controller", default="expert", metavar="NAME", help="the controller drawn (expert)"
+        "--out", type=Path, default=Path("fig7.png"), metavar="FILE", help="PNG (fig7.png)"
     )
+    fig.add_argument(
+        "--seed", type=non_negative_int, default=0, metavar="S", help="reset seed of each case (0)"
+    )
+    fig.add_argument(
+        "--max-steps", type=count, metavar="N", help="episode step limit (the registered one)"
+    )
+    fig.add_argument(
+        "--controller",
+        default="expert",
+        metavar="NAME",
+        help=f"the controller drawn: {', '.join(controller_names())} (default expert)",
+    )
+    fig.add_argument("--quiet", action="store_true", help="no progress lines")
     perf = commands.add_parser(
         "perf", help="speed: physics vs env steps/s, vector envs, expert, grid (JSON)"
     )
-    perf.add_argument("--out", type=Path, default=Path("perf.json"), metavar="FILE")
+    perf.add_argument(
+        "--out", type=Path, default=Path("perf.json"), metavar="FILE", help="JSON (perf.json)"
+    )
     perf.add_argument("--quick", action="store_true", help="a tiny run (seconds), no figures")
     perf.add_argument("--steps", type=count, metavar="N", help="env steps per round (1500)")
     perf.add_argument(
@@ -152,11 +199,18 @@ def _build_parser() -> _Parser:
     )
     perf.add_argument("--repeats", type=count, metavar="N", help="interleaved rounds (7)")
     perf.add_argument(
-        "--envs", nargs="+", metavar="ID", help="environments (PalmRoll-v0 GraspRoll-v0)"
+        "--envs",
+        nargs="+",
+        choices=tuple(ENVIRONMENTS),
+        metavar="ID",
+        help=f"environments of the envs section: {envs} (default both)",
     )
     perf.add_argument("--vector-steps", type=count, metavar="N", help="vector env steps (600)")
     perf.add_argument(
-        "--controller", metavar="NAME", help="the expert of the workload and the grid (expert)"
+        "--controller",
+        metavar="NAME",
+        help=f"the controller of the workload and the grid: {', '.join(controller_names())} "
+        "(default expert)",
     )
     perf.add_argument(
         "--expert-episodes", type=count, metavar="N", help="episodes of predict timing (3)"
@@ -170,12 +224,13 @@ def _build_parser() -> _Parser:
         "--sections",
         nargs="+",
         choices=("envs", "vector", "expert", "force", "grid"),
-        help="what to measure (all)",
+        help="what to measure: envs, vector, expert, force, grid (default all)",
     )
     perf.add_argument(
         "--clock",
         choices=("cpu", "wall"),
-        help="clock of the one-process timings: this thread's CPU time (default) or wall time",
+        help="clock of the one-process timings: cpu (this thread's CPU time, the default) or "
+        "wall (wall time)",
     )
     perf.add_argument("--quiet", action="store_true", help="no progress lines")
     for module in (soak, train, record, demo, landing):
@@ -213,6 +268,7 @@ def _grid(args: argparse.Namespace) -> Grid:
         )
     controllers = args.controllers or ["expert"]
     _check(controllers)
+    _check_env_id(args.env_id)
     return product_grid(
         controllers,
         prisms=args.prisms or ["cube"],
@@ -225,6 +281,35 @@ def _grid(args: argparse.Namespace) -> Grid:
         max_episode_steps=args.max_steps,
         env_kwargs=args.env_kwargs,
     )
+
+
+def _check_env_id(env_id: str) -> None:
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as exc:
+        raise UsageError(
+            f"{PROG} evaluate: --env-id {env_id!r}: {exc} "
+            f"(palm-roll-env registers {', '.join(ENVIRONMENTS)})"
+        ) from None
+
+
+def _holds_no_rows(path: Path) -> bool:
+    """Whether a results file holds no result row (a CSV file: at most its header)."""
+    with path.open("rb") as lines:
+        return sum(1 for line in lines if line.strip()) <= (path.suffix.lower() == ".csv")
+
+
+@contextmanager
+def _removed_if_left_empty(paths: Sequence[Path | None]) -> Iterator[None]:
+    """On a failure, delete the results files of ``paths`` the command created without rows."""
+    new = [p for p in paths if p is not None and not p.exists()]
+    try:
+        yield
+    except BaseException:
+        for path in new:
+            if path.is_file() and _holds_no_rows(path):
+                path.unlink()
+        raise
 
 
 def _check(controllers: Sequence[str]) -> None:
@@ -254,9 +339,10 @@ def _evaluate(args: argparse.Namespace) -> None:
         if args.backend != "pool":
             raise ValueError("--resume works with --backend pool only")
         options["resume"] = True
-    rows = run_grid_backend(
-        grid, args.workers, backend=args.backend, ray_address=args.ray_address, **options
-    )
+    with _removed_if_left_empty([out, args.csv]):
+        rows = run_grid_backend(
+            grid, args.workers, backend=args.backend, ray_address=args.ray_address, **options
+        )
     print(success_table(rows), end="")
     written = [str(p) for p in (out, args.csv) if p is not None]
     print(f"{len(rows)} episodes written to {' and '.join(written)}", file=sys.stderr)
@@ -276,7 +362,11 @@ def _report(args: argparse.Namespace) -> None:
 def _fig7(args: argparse.Namespace) -> None:
     check_controller(args.controller)
     traces = fig7(
-        args.out, seed=args.seed, max_episode_steps=args.max_steps, controller=args.controller
+        args.out,
+        seed=args.seed,
+        max_episode_steps=args.max_steps,
+        controller=args.controller,
+        progress=None if args.quiet else sys.stderr,
     )
     for trace in traces:
         row = trace.row
@@ -319,6 +409,11 @@ def _perf(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}", file=sys.stderr)
 
 
+def _say(message: str) -> None:
+    """Print an error message on stderr as one line."""
+    print(" ".join(message.split()), file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; the exit status (0, or 2 on a bad option or argument)."""
     parser = _build_parser()
@@ -335,17 +430,25 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(args.func(args))
         commands[args.command](args)
     except UsageError as exc:
-        print(exc, file=sys.stderr)
+        _say(str(exc))
         return 2
-    except ValueError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except (ValueError, ImportError, gym.error.Error) as exc:
+        _say(f"{PROG}: error: {exc}")
         return 2
     except (EpisodeError, OSError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        _say(f"{PROG}: error: {exc}")
         return 1
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if os.environ.get("PALM_ROLL_BENCH_TRACEBACK"):
+            raise
+        _say(
+            f"{PROG}: error: {type(exc).__name__}: {exc} "
+            "(PALM_ROLL_BENCH_TRACEBACK=1 shows the traceback)"
+        )
+        return 1
     return 0
 
 

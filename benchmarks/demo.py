@@ -209,25 +209,34 @@ def run_demo(
 
 def add_parser(subparsers: Any) -> None:
     """Add the ``demo`` subcommand to an argparse ``subparsers`` object."""
+    from benchmarks.grid import controller_names
+
     parser = subparsers.add_parser(
         "demo",
         help="one episode to a video and a palm-tilt plot, with a summary",
         description="Play one episode (default: the palm expert on PalmRoll-v0) and write a "
         "video of the side camera and a palm-tilt plot.",
     )
-    parser.add_argument("--controller", default="expert")
-    parser.add_argument("--env-id", default="PalmRoll-v0")
+    parser.add_argument(
+        "--controller",
+        default="expert",
+        metavar="NAME",
+        help=f"the controller played: {', '.join(controller_names())} (default expert)",
+    )
+    parser.add_argument(
+        "--env-id", default="PalmRoll-v0", help="PalmRoll-v0 or GraspRoll-v0 (PalmRoll-v0)"
+    )
     parser.add_argument(
         "--env-kwargs",
         type=json_object,
         default=dict(DEFAULT_KWARGS),
         help="gymnasium.make keywords as JSON (default: cube, face 0 -> 2)",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="reset seed (0)")
     parser.add_argument("--out", default="palm_roll_episode.gif", help=".gif, or .mp4 (ffmpeg)")
     parser.add_argument("--plot", default="palm_roll_tilt.png", help="tilt plot PNG")
-    parser.add_argument("--width", type=int, default=320)
-    parser.add_argument("--height", type=int, default=240)
+    parser.add_argument("--width", type=int, default=320, help="frame width in pixels (320)")
+    parser.add_argument("--height", type=int, default=240, help="frame height in pixels (240)")
     parser.add_argument("--frame-every", type=int, default=4, help="env steps per video frame")
     parser.add_argument(
         "--camera", default=None, help="scene camera (default: side; overview on GraspRoll-v0)"

@@ -13,7 +13,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from benchmarks.evaluate import run_episode
 from benchmarks.grid import Cell
@@ -53,10 +53,16 @@ def run_fig7(
     seed: int = 0,
     max_episode_steps: int | None = None,
     controller: str = "expert",
+    progress: IO[str] | None = None,
 ) -> list[Fig7Trace]:
-    """Run the three cases of Fig. 7 with ``controller`` (a grid controller); one trace each."""
+    """Run the three cases of Fig. 7 with ``controller`` (a grid controller); one trace each.
+
+    ``progress``: where to write a line as each case starts (None: nowhere).
+    """
     traces = []
-    for case in FIG7_CASES:
+    for number, case in enumerate(FIG7_CASES, start=1):
+        if progress is not None:
+            print(f"fig7 case {number}/{len(FIG7_CASES)}: {case.label}", file=progress, flush=True)
         cell = Cell.make(
             controller,
             "PalmRoll-v0",
@@ -115,8 +121,9 @@ def fig7(
     seed: int = 0,
     max_episode_steps: int | None = None,
     controller: str = "expert",
+    progress: IO[str] | None = None,
 ) -> list[Fig7Trace]:
     """Run the three cases, write the PNG to ``out``; the traces."""
-    traces = run_fig7(seed, max_episode_steps, controller)
+    traces = run_fig7(seed, max_episode_steps, controller, progress)
     plot_fig7(traces, out)
     return traces

@@ -25,7 +25,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from benchmarks.arguments import json_object
+from benchmarks.arguments import count, json_object, non_negative_int
 
 __all__ = ["Landing", "add_parser", "landing_of_episode", "run"]
 
@@ -107,16 +107,43 @@ def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``landing`` subcommand to an argparse ``add_subparsers()`` object."""
+    from palm_roll_env.catalogue import prism_names
+
     parser = subparsers.add_parser(
         "landing", help="where the full expert's released object comes to rest on the palm"
     )
-    parser.add_argument("--prisms", nargs="+", default=["cube", "trapezoid", "star"])
-    parser.add_argument("--masses", nargs="+", type=float, default=[0.1, 1.0])
-    parser.add_argument("--noise", nargs="+", type=float, default=[0.0])
-    parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--env-kwargs", type=json_object, default=None)
-    parser.add_argument("--no-corrections", action="store_true")
+    parser.add_argument(
+        "--prisms",
+        nargs="+",
+        default=["cube", "trapezoid", "star"],
+        metavar="NAME",
+        help=f"catalogue prisms: {', '.join(prism_names())} (default cube trapezoid star)",
+    )
+    parser.add_argument(
+        "--masses",
+        nargs="+",
+        type=float,
+        default=[0.1, 1.0],
+        metavar="KG",
+        help="object masses in kg (0.1 1.0)",
+    )
+    parser.add_argument(
+        "--noise", nargs="+", type=float, default=[0.0], metavar="M", help="vision noise std (0)"
+    )
+    parser.add_argument("--seeds", type=count, default=5, metavar="N", help="seeds per cell (5)")
+    parser.add_argument(
+        "--first-seed", type=non_negative_int, default=0, metavar="S", help="first seed (0)"
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        type=json_object,
+        default=None,
+        metavar="JSON",
+        help="further GraspRoll-v0 keywords as JSON",
+    )
+    parser.add_argument(
+        "--no-corrections", action="store_true", help="switch the finger corrections off"
+    )
     parser.set_defaults(func=run)
     return parser
 

@@ -56,9 +56,12 @@ import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.grid import make_controller, product_grid
+from palm_roll_env.registration import ENVIRONMENTS
 
 __all__ = [
+    "ENV_IDS",
     "JSON_KEYS",
+    "SECTIONS",
     "TARGETS",
     "PerfConfig",
     "format_report",
@@ -90,6 +93,10 @@ TARGETS: dict[str, tuple[float, str]] = {
     "grid/speedup_2_workers": (1.7, "min"),
 }
 SCHEMA = "palm-roll-perf/1"
+#: The environments measured (palm-roll-env's own: the measurement reads their simulator).
+ENV_IDS: tuple[str, ...] = tuple(ENVIRONMENTS)
+#: What can be measured (``PerfConfig.sections``).
+SECTIONS: tuple[str, ...] = ("envs", "vector", "expert", "force", "grid")
 #: Clocks of the one-process measurements: this thread's CPU time, or wall-clock time.
 CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.thread_time, "wall": time.perf_counter}
 
@@ -110,12 +117,22 @@ class PerfConfig:
     grid_seeds: int = 48
     grid_rounds: int = 2
     seed: int = 0
-    sections: tuple[str, ...] = ("envs", "vector", "expert", "force", "grid")
+    sections: tuple[str, ...] = SECTIONS
     clock: str = "cpu"
 
     def __post_init__(self) -> None:
         if self.clock not in CLOCKS:
             raise ValueError(f"clock={self.clock!r} is not allowed; choose one of {list(CLOCKS)}")
+        for env_id in (*self.envs, self.vector_env):
+            if env_id.removeprefix("palm_roll_env:") not in ENV_IDS:
+                raise ValueError(
+                    f"environment {env_id!r} is not measured; choose from {', '.join(ENV_IDS)}"
+                )
+        for section in self.sections:
+            if section not in SECTIONS:
+                raise ValueError(
+                    f"section {section!r} is unknown; choose from {', '.join(SECTIONS)}"
+                )
 
     @property
     def timer(self) -> Callable[[], float]:

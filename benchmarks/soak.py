@@ -252,7 +252,9 @@ def soak(
 
 
 def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("--steps", type=int_at_least(1), default=200_000, metavar="N")
+    parser.add_argument(
+        "--steps", type=int_at_least(1), default=200_000, metavar="N", help="env steps (200000)"
+    )
     parser.add_argument(
         "--render-every", type=int_at_least(0), default=100, metavar="N", help="0: no rendering"
     )
@@ -262,14 +264,30 @@ def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument(
         "--remake-every", type=int_at_least(0), default=0, metavar="EPISODES", help="0: never"
     )
-    parser.add_argument("--warmup", type=int_at_least(0), default=2_000, metavar="N")
-    parser.add_argument("--prism", choices=prism_names(), default="cube")
-    parser.add_argument("--action-mode", choices=("full", "tilt"), default="full")
+    parser.add_argument(
+        "--warmup",
+        type=int_at_least(0),
+        default=2_000,
+        metavar="N",
+        help="steps before the memory baseline (2000)",
+    )
+    parser.add_argument(
+        "--prism", choices=prism_names(), default="cube", help="catalogue prism (cube)"
+    )
+    parser.add_argument(
+        "--action-mode", choices=("full", "tilt"), default="full", help="env action mode (full)"
+    )
     parser.add_argument(
         "--perturbation-force", type=positive, metavar="N", help="force pulses of N newtons"
     )
-    parser.add_argument("--seed", type=int_at_least(0), default=0)
-    parser.add_argument("--limit-mb", type=positive, default=50.0, metavar="MB")
+    parser.add_argument("--seed", type=int_at_least(0), default=0, help="first reset seed (0)")
+    parser.add_argument(
+        "--limit-mb",
+        type=positive,
+        default=50.0,
+        metavar="MB",
+        help="memory growth above which the soak fails (50)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 

@@ -360,16 +360,24 @@ def add_parser(subparsers: Any) -> None:
         help="train a PPO or SAC baseline (stable-baselines3)",
         description="Train a PPO or SAC baseline; writes <algo>_<env>.zip, .json, _curve.csv/png.",
     )
-    parser.add_argument("--algo", choices=ALGOS, required=True)
-    parser.add_argument("--env-id", default=DEFAULT_ENV_ID)
+    parser.add_argument("--algo", choices=ALGOS, required=True, help="the learner")
+    parser.add_argument(
+        "--env-id", default=DEFAULT_ENV_ID, help=f"environment id (default {DEFAULT_ENV_ID})"
+    )
     parser.add_argument(
         "--env-kwargs", type=json_object, default={}, help="gymnasium.make keywords as JSON"
     )
     parser.add_argument("--steps", type=count, default=100_000, help="env step budget")
-    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="training seed (0)")
     parser.add_argument("--out-dir", default="runs", help="output directory (default: runs)")
     parser.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
-    parser.add_argument("--checkpoint-every", type=count, default=None, metavar="STEPS")
+    parser.add_argument(
+        "--checkpoint-every",
+        type=count,
+        default=None,
+        metavar="STEPS",
+        help="save a checkpoint every STEPS env steps (default: none)",
+    )
     parser.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     parser.set_defaults(func=run)
 
