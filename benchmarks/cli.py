@@ -301,14 +301,19 @@ def _holds_no_rows(path: Path) -> bool:
 
 @contextmanager
 def _removed_if_left_empty(paths: Sequence[Path | None]) -> Iterator[None]:
-    """On a failure, delete the results files of ``paths`` the command created without rows."""
+    """On a failure, delete the results files of ``paths`` the command created without rows,
+    and the folders it made for them if they are left empty."""
     new = [p for p in paths if p is not None and not p.exists()]
+    folders = {d for p in new for d in p.absolute().parents if not d.exists()}
     try:
         yield
     except BaseException:
         for path in new:
             if path.is_file() and _holds_no_rows(path):
                 path.unlink()
+        for folder in sorted(folders, key=lambda d: len(d.parts), reverse=True):
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
         raise
 
 

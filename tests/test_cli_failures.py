@@ -42,7 +42,7 @@ FAILURES = [
     pytest.param(["evaluate", "--faces", "0"], "integer >= 1", id="faces-zero"),
     pytest.param(["evaluate", "--env-id", "Foo-v0", "--seeds", "1"], "Foo", id="env-id"),
     pytest.param(
-        ["evaluate", "--env-kwargs", '{"bogus": 1}', "--seeds", "1", "--csv", "r.csv"],
+        ["evaluate", "--env-kwargs", '{"bogus": 1}', "--seeds", "1", "--csv", "a/b/r.csv"],
         "bogus",
         id="env-kwargs",
     ),
