@@ -16,7 +16,7 @@ import operator
 import os
 import struct
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NoReturn
 
 import gymnasium as gym
 import mujoco
@@ -157,6 +157,15 @@ def prior_prism(simulated: PrismSpec, prior_mass: float | None = None) -> PrismS
     """The prism of an env's ``prior`` when it simulates ``simulated`` (``prior_mass``: the mass
     the prior claims, None for the true one)."""
     return simulated if prior_mass is None else simulated.with_changes(mass=prior_mass)
+
+
+def _refuse_non_finite(a: NDArray[np.floating[Any]]) -> NoReturn:
+    """Raise the ValueError of an action with NaN or infinite entries, naming them."""
+    bad = np.flatnonzero(~np.isfinite(a))
+    raise ValueError(
+        f"action entries {bad.tolist()} are not finite ({a[bad].tolist()}); "
+        "give finite numbers (they are clipped to [-1, 1])"
+    )
 
 
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
@@ -612,15 +621,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
         rounds them, in the order of MuJoCo's ctrl, which then takes them in one write.
         """
-        if not np.isfinite(a).all():
-            bad = np.flatnonzero(~np.isfinite(a))
-            raise ValueError(
-                f"action entries {bad.tolist()} are not finite ({a[bad].tolist()}); "
-                "give finite numbers (they are clipped to [-1, 1])"
-            )
         tilt_step = self._tilt_step
         if self._full:
             values = self._to_ctrl_order(a.tolist())
+            if not math.isfinite(sum(values)):  # a NaN or infinite entry makes the sum so
+                _refuse_non_finite(a)
             if min(values) < -1.0 or max(values) > 1.0:
                 values = [1.0 if x > 1.0 else max(x, -1.0) for x in values]
             # x * half + mid, entry by entry in C (map), not in bytecode.
@@ -634,6 +639,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
+        if not math.isfinite(x):
+            _refuse_non_finite(a)
         x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
