@@ -440,13 +440,20 @@ def run_demo(
 
 def add_parser(subparsers: Any) -> None:
     """Add the ``demo`` subcommand to an argparse ``subparsers`` object."""
+    from benchmarks.grid import controller_names
+
     parser = subparsers.add_parser(
         "demo",
         help="one episode to a video and a palm-tilt plot, with a summary",
         description="Play one episode (default: the palm expert on PalmRoll-v0) and write a "
         "video of the camera that follows the hand and a palm-tilt plot.",
     )
-    parser.add_argument("--controller", default="expert", help="controller name (default: expert)")
+    parser.add_argument(
+        "--controller",
+        default="expert",
+        metavar="NAME",
+        help=f"the controller played: {', '.join(controller_names())} (default: expert)",
+    )
     parser.add_argument(
         "--env-id", default="PalmRoll-v0", help="PalmRoll-v0 (default) or GraspRoll-v0"
     )

@@ -15,7 +15,7 @@ import math
 import operator
 import struct
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NoReturn
 
 import gymnasium as gym
 import mujoco
@@ -157,6 +157,15 @@ def prior_prism(simulated: PrismSpec, prior_mass: float | None = None) -> PrismS
     """The prism of an env's ``prior`` when it simulates ``simulated`` (``prior_mass``: the mass
     the prior claims, None for the true one)."""
     return simulated if prior_mass is None else simulated.with_changes(mass=prior_mass)
+
+
+def _refuse_non_finite(a: NDArray[np.floating[Any]]) -> NoReturn:
+    """Raise the ValueError of an action with NaN or infinite entries, naming them."""
+    bad = np.flatnonzero(~np.isfinite(a))
+    raise ValueError(
+        f"action entries {bad.tolist()} are not finite ({a[bad].tolist()}); "
+        "give finite numbers (they are clipped to [-1, 1])"
+    )
 
 
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
@@ -618,7 +627,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return obs, reward, bool(unstable or dropped or info["is_success"]), False, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
-        """Write the controls of action ``a`` (clipped to [-1, 1], NaN read as 0); ``a`` is kept.
+        """Write the controls of action ``a`` (clipped to [-1, 1]); ``a`` is kept.
+
+        A NaN or infinite entry raises ValueError naming the entries (nothing is written).
 
         The action's entries are read as Python floats (a float32 entry widens exactly), clipped
         and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
@@ -627,10 +638,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         tilt_step = self._tilt_step
         if self._full:
             values = self._to_ctrl_order(a.tolist())
-            # Within [-1, 1] and no NaN (a NaN makes the sum NaN): no entry needs clipping.
-            total = sum(values)
-            if total != total or min(values) < -1.0 or max(values) > 1.0:
-                values = [0.0 if x != x else (1.0 if x > 1.0 else max(x, -1.0)) for x in values]
+            if not math.isfinite(sum(values)):  # a NaN or infinite entry makes the sum so
+                _refuse_non_finite(a)
+            if min(values) < -1.0 or max(values) > 1.0:
+                values = [1.0 if x > 1.0 else max(x, -1.0) for x in values]
             # x * half + mid, entry by entry in C (map), not in bytecode.
             scaled = map(operator.mul, values, self._half_ctrl_order)
             ctrl = list(map(operator.add, scaled, self._mid_ctrl_order))
@@ -642,7 +653,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
-        x = 0.0 if x != x else (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))
+        if not math.isfinite(x):
+            _refuse_non_finite(a)
+        x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
         change = self._tilt_mid + x * self._tilt_half - self._tilt_target
