@@ -113,14 +113,14 @@ class ControllerSpec:
 
 
 def _calibration_function() -> Callable[[PrismSpec], Any]:
-    """``controllers.epsilon_loop.calibrate_epsilon_in_loop``, imported when first needed."""
+    """``benchmarks.epsilon_loop.calibrate_epsilon_in_loop``, imported when first needed."""
     try:
-        module = importlib.import_module("controllers.epsilon_loop")
+        module = importlib.import_module("benchmarks.epsilon_loop")
         return module.calibrate_epsilon_in_loop  # type: ignore[no-any-return]
     except (ImportError, AttributeError) as exc:
         raise ControllerUnavailableError(
-            "controller 'expert' needs "
-            "controllers.epsilon_loop.calibrate_epsilon_in_loop, which is not available "
+            "controller 'expert-calibrated' needs "
+            "benchmarks.epsilon_loop.calibrate_epsilon_in_loop, which is not available "
             f"({exc})"
         ) from None
 
@@ -129,7 +129,7 @@ def _calibration_function() -> Callable[[PrismSpec], Any]:
 def calibrated_epsilon(prism: PrismSpec) -> tuple[float, ...]:
     """The simulator-calibrated epsilon of each landing face of ``prism`` (cached per process).
 
-    Calls ``controllers.epsilon_loop.calibrate_epsilon_in_loop(prism)`` (the epsilon that makes
+    Calls ``benchmarks.epsilon_loop.calibrate_epsilon_in_loop(prism)`` (the epsilon that makes
     eqs. 1-3 predict the expert's own apexes), which keeps its own cache on disk.
 
     Raises:
@@ -177,7 +177,7 @@ def _expert_calibrated(env: gym.Env[Any, Any]) -> Policy:
     from controllers.palm_policies import PalmExpert
 
     value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
-    return PalmExpert(env, epsilon="calibrated", epsilon_value=value)
+    return PalmExpert(env, epsilon=value)
 
 
 def _full_expert(corrections: bool) -> PolicyFactory:
@@ -202,8 +202,11 @@ def _check_calibration() -> None:
 #: name -> controller; extend with :func:`register_controller`.
 CONTROLLERS: dict[str, ControllerSpec] = {
     "expert": ControllerSpec(
+        _expert("online"), "PalmExpert, epsilon learned online from the episode (the default)"
+    ),
+    "expert-calibrated": ControllerSpec(
         _expert_calibrated,
-        "PalmExpert, epsilon calibrated in its own closed loop (the default)",
+        "PalmExpert, epsilon calibrated offline in its own closed loop (benchmarks.epsilon_loop)",
         _check_calibration,
         _prepare_calibrated,
     ),
@@ -212,18 +215,12 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     ),
     "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
     "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
-    # The full expert rolls with PalmExpert's calibrated epsilon too (of the same prior).
+    # The full expert rolls with PalmExpert's online epsilon (its default).
     "expert-grasp": ControllerSpec(
-        _full_expert(True),
-        "ExpertPolicy: grasp, turn, release, roll, finger corrections",
-        _check_calibration,
-        _prepare_calibrated,
+        _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
     ),
     "expert-grasp-nocorr": ControllerSpec(
-        _full_expert(False),
-        "ExpertPolicy with the finger corrections switched off",
-        _check_calibration,
-        _prepare_calibrated,
+        _full_expert(False), "ExpertPolicy with the finger corrections switched off"
     ),
 }
 

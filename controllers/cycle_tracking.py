@@ -138,6 +138,9 @@ class CycleTracker:
     Args:
         prior: The object model (geometry, mass, inertia, tracked corners).
         dt: Time (s) between observations.
+        direction: The rolling direction the episode starts with: +1 toward the fingertips
+            (hand +z, over each face's ``r1``), -1 toward the wrist (over each face's ``r0``);
+            :meth:`restart` may change it.
         velocity_window: Poses over which velocities are differenced (first and last) when the
             vision is noisy; noise-free vision (fit residual below NOISE_FREE_RMS) uses the
             paper's finite difference of the current and previous poses. The default 15
@@ -147,9 +150,14 @@ class CycleTracker:
             without noise the long window lags and costs three-face rolls.
     """
 
-    def __init__(self, prior: ObjectPrior, dt: float, velocity_window: int = 15) -> None:
+    def __init__(
+        self, prior: ObjectPrior, dt: float, velocity_window: int = 15, direction: int = 1
+    ) -> None:
         if velocity_window < 2:
             raise ValueError(f"velocity_window={velocity_window!r} must be an integer >= 2")
+        if direction not in (1, -1):
+            raise ValueError(f"direction={direction!r} is not allowed; give +1 or -1")
+        self._start_direction = direction
         self.prior = prior
         self.dt = dt
         self.layout = ObservationLayout(len(prior.tracked_corners))
@@ -189,7 +197,7 @@ class CycleTracker:
         self.state: ObjectState | None = None
         self.cycles = 0
         #: +1 while rolling toward the fingertips (hand +z), -1 toward the wrist.
-        self.direction = 1
+        self.direction = self._start_direction
         self._noise_sq = 0.0
         self._noise_samples = 0
 
@@ -214,7 +222,12 @@ class CycleTracker:
         if self.base_face is None:
             self.base_face = state.resting_face
             self.cycles = 1
-            return CycleEvent(landing_face=self.base_face, first=True, energy=state.kinetic_energy)
+            return CycleEvent(
+                landing_face=self.base_face,
+                first=True,
+                energy=state.kinetic_energy,
+                backward=self.direction < 0,
+            )
         if self._past_apex(state, self.base_face):
             n = len(self._normals)
             self.base_face = (self.base_face + self.direction) % n

@@ -1,11 +1,14 @@
-"""The impact coefficient epsilon of eq. 2, ``E+ = epsilon E-``, three ways.
+"""The impact coefficient epsilon of eq. 2, ``E+ = epsilon E-``, four ways.
 
 * ``"paper"`` -- :data:`PAPER_EPSILON`, the paper's empirical constant for DART (0.5).
 * ``"impact"`` -- :func:`impact_epsilon`, the rigid-impact model of shared/DESIGN.md: the edge
   lands without slipping or bouncing and angular momentum about the new pivot is conserved;
   1/16 for a homogeneous cube.
-* ``"calibrated"`` -- a value measured in the simulator (the measurement belongs to the
-  environment), fitted by :func:`fit_epsilon` and stored in an :class:`EpsilonCache`.
+* ``"online"`` -- learned from the episode's own cycles while the object rolls
+  (:mod:`controllers.epsilon_online`), starting from the impact model.
+* ``"calibrated"`` -- a value measured in the simulator offline (a benchmark tool,
+  ``benchmarks.epsilon_calibration`` and ``benchmarks.epsilon_loop``), fitted by
+  :func:`fit_epsilon` and stored in an :class:`EpsilonCache`.
 
 :func:`resolve_epsilon` turns a model name into the number. Pure Python and numpy.
 """
@@ -39,10 +42,11 @@ PAPER_EPSILON: float = 0.5
 
 
 class EpsilonModel(str, Enum):
-    """Where epsilon comes from: ``"paper"``, ``"impact"`` or ``"calibrated"``."""
+    """Where epsilon comes from: ``"paper"``, ``"impact"``, ``"online"`` or ``"calibrated"``."""
 
     PAPER = "paper"
     IMPACT = "impact"
+    ONLINE = "online"
     CALIBRATED = "calibrated"
 
 
@@ -225,6 +229,8 @@ def resolve_epsilon(
     * ``"paper"``: :data:`PAPER_EPSILON`; no other argument is used.
     * ``"impact"``: :func:`impact_epsilon` of ``mass, inertia_com, r0, r1, x`` (all required).
     * ``"calibrated"``: ``cache.get(key)`` (both required); ValueError if not calibrated yet.
+    * ``"online"`` has no one number (it is learned per episode,
+      :class:`controllers.epsilon_online.OnlineEpsilon`): ValueError.
     """
     try:
         kind = EpsilonModel(model)
@@ -239,6 +245,11 @@ def resolve_epsilon(
             missing = ", ".join(name for name, value in given.items() if value is None)
             raise ValueError(f"model 'impact' needs {missing}")
         return impact_epsilon(mass, inertia_com, r0, r1, x)
+    if kind is EpsilonModel.ONLINE:
+        raise ValueError(
+            "model 'online' has no fixed value: it is learned while the object rolls "
+            "(controllers.epsilon_online.OnlineEpsilon)"
+        )
     if cache is None or key is None:
         raise ValueError("model 'calibrated' needs cache and key")
     value = cache.get(key)

@@ -85,7 +85,7 @@ the tilt action).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -183,7 +183,7 @@ class ExpertPolicy:
         self,
         env: gym.Env[Any, Any],
         corrections: bool = True,
-        epsilon: str | float = "calibrated",
+        epsilon: str | float | Sequence[float] = "online",
         grip_force: float = 12.0,
     ) -> None:
         base = env.unwrapped
@@ -594,7 +594,7 @@ class ExpertPolicy:
                         max(event.energy, 0.0),
                         prism.cycle_geometry(face),
                         theta,
-                        self.palm.epsilons[face],
+                        self.palm.epsilon_estimate(palm, face),
                         prism.mass,
                         GRAVITY,
                     )

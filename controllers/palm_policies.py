@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
+from controllers.epsilon_online import OnlineEpsilon, epsilon_sample
 from controllers.palm_tilt import (
     TiltMargins,
     allowed_tilt_range,
@@ -33,6 +34,7 @@ from controllers.palm_tilt import (
     tip_over_tilt,
 )
 from palm_roll_env.constants import GRAVITY
+from palm_roll_env.prism import CycleGeometry
 
 __all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
 
@@ -77,6 +79,9 @@ class TiltPolicy:
         self._memory: list[dict[str, Any] | None] = []
         #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
         self.roll_back = False
+        self._geometries = [self.prism.cycle_geometry(f) for f in range(self.n_faces)]
+        #: Fixed epsilon of each landing face (PalmExpert sets it; unused by NaiveTilt).
+        self.epsilons = [0.0] * self.n_faces
 
     # --- the SB3 contract ------------------------------------------------------------------
     def predict(
@@ -143,11 +148,63 @@ class TiltPolicy:
         return {
             "tracker": CycleTracker(self.prior, self.dt, self.velocity_window),
             "target": int(np.argmin(gaps)),
+            "direction": None,
             "theta": 0.0,
             "stalled": 0.0,
             "restarts": 0,
             "log": [],
+            "epsilon": self._episode_epsilon(),
         }
+
+    def _episode_epsilon(self) -> OnlineEpsilon | None:
+        """The episode's online epsilon estimator; None for a policy with fixed epsilons."""
+        return None
+
+    def epsilon_estimate(self, memory: dict[str, Any], face: int) -> float:
+        """The epsilon (eq. 2) the episode of ``memory`` uses now for landing face ``face``."""
+        online: OnlineEpsilon | None = memory["epsilon"]
+        return self.epsilons[face] if online is None else online.epsilon(face)
+
+    def roll_direction(self, face: int, target: int, shortest: bool = False) -> int:
+        """+1 to roll from ``face`` to ``target`` toward the fingertips, -1 toward the wrist.
+
+        Forward when every face the object may come to rest on along the way tips over
+        within the allowed tilt (friction, reach); else backward when that direction does;
+        else forward. With ``shortest`` (a restart during the episode, e.g. one face past the
+        target) the direction that passes fewer faces wins among those that tip.
+        """
+        n = self.n_faces
+        directions = [1, -1]
+        if shortest and (face - target) % n < (target - face) % n:
+            directions = [-1, 1]
+        for direction in directions:
+            if self._tips_within_reach(face, target, direction):
+                return direction
+        return 1
+
+    def _tips_within_reach(self, face: int, target: int, direction: int) -> bool:
+        reach = allowed_tilt_range(self.mu, TiltMargins())[1]
+        n = self.n_faces
+        f = face
+        for _ in range(n):
+            if f == target:
+                return True
+            if self.prism.is_stable(f) and tip_over_tilt(self.geometry(f, direction).phi1) > reach:
+                return False
+            f = (f + direction) % n
+        return True
+
+    def geometry(self, face: int, direction: int) -> CycleGeometry:
+        """The cycle triangle of landing face ``face`` rolling in ``direction`` (+1 or -1).
+
+        Rolling toward the wrist mirrors the cycle: the object drops about the face's ``r1``
+        and lifts about its ``r0``, so ``d0, phi0`` and ``d1, phi1`` swap; with the tilt's sign
+        flipped eqs. 1-8 hold as written.
+        """
+        g = self._geometries[face]
+        if direction > 0:
+            return g
+        return CycleGeometry(d0=g.d1, d1=g.d0, phi0=g.phi1, phi1=g.phi0)
 
     def tilt(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> float:
         """The palm tilt (rad) for one observation vector, updating the episode's ``memory``."""
@@ -156,6 +213,11 @@ class TiltPolicy:
         state = tracker.state
         assert state is not None  # update() always sets it
         target = memory["target"]
+        if memory["direction"] is None:
+            # The first observation: the plan, from the face the object is seen resting on.
+            memory["direction"] = self.roll_direction(state.resting_face, target)
+            if memory["direction"] < 0:
+                event = tracker.restart(backward=True)
         # Done once the tracker is on the target face and the object rests on it; an object
         # that stopped short elsewhere (the tracker ran ahead of it) is tipped again.
         done = tracker.base_face == target and state.resting_face == target
@@ -167,35 +229,80 @@ class TiltPolicy:
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
                 memory["restarts"] += 1
-                past = state.resting_face == (target + 1) % self.n_faces
-                event = tracker.restart(backward=self.roll_back and past)
+                direction = self.roll_direction(state.resting_face, target, shortest=True)
+                if not self.roll_back:
+                    direction = memory["direction"]
+                event = tracker.restart(backward=direction < 0)
         if event is not None:
+            self._learn(memory, event, state.resting_face)
+            direction = -1 if event.backward else 1
             if event.first and event.landing_face == target:
                 memory["theta"] = 0.0  # already resting on the target
-            elif self.roll_back and not event.first and self._stops_here(event, target):
-                memory["theta"] = 0.0
+            elif (
+                self.roll_back
+                and not event.first
+                and event.landing_face == (target + direction) % self.n_faces
+            ):
+                memory["theta"] = 0.0  # past the target: a flat palm brakes the most
             else:
-                memory["theta"] = self._cycle_tilt(
-                    event, target, state.palm_tilt, memory["restarts"]
+                memory["theta"] = direction * self._cycle_tilt(
+                    event,
+                    target,
+                    direction * state.palm_tilt,
+                    memory["restarts"],
+                    self.epsilon_estimate(memory, event.landing_face),
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
         return memory["theta"]
 
-    def _stops_here(self, event: CycleEvent, target: int) -> bool:
-        """Whether a cycle under way calls for a flat palm (the most braking) at once.
+    def _learn(self, memory: dict[str, Any], event: CycleEvent, resting_face: int) -> None:
+        """Feed the online epsilon the cycle that ``event`` ends (see controllers.epsilon_online).
 
-        Rolling on past the target (it lands on the face after it) or rolling back (it lands
-        on the face before): the palm is laid flat to stop the object; once it rests one face
-        past the target it is rolled back (see :attr:`roll_back`).
+        A cycle under way that landed (not a first cycle) is followed by ``event``: the next
+        cycle in the same direction (its E0 is the E1 of the cycle that ended) or a restart
+        from the face it landed on (it did not reach the next apex: an upper bound). The
+        sample takes the cycle's commanded tilt for both phases, as the tilt rule does (the
+        palm is still turning toward it while the object drops): the epsilon learned is the
+        one that makes eqs. 1-3 predict this controller's own next apex.
         """
-        return event.backward or event.landing_face == (target + 1) % self.n_faces
+        online: OnlineEpsilon | None = memory["epsilon"]
+        if online is None or not memory["log"]:
+            return
+        _, previous, theta = memory["log"][-1]
+        if previous.first or (previous.backward != event.backward and not event.first):
+            return
+        face = previous.landing_face
+        direction = -1 if previous.backward else 1
+        stopped = event.first
+        if stopped and resting_face != face:
+            return
+        expected = (face + direction) % self.n_faces
+        if not stopped and event.landing_face != expected:
+            return
+        sample = epsilon_sample(
+            self.geometry(face, direction),
+            direction * theta,
+            previous.energy,
+            None if stopped else event.energy,
+            self.prism.mass,
+            GRAVITY,
+        )
+        online.update(face, sample, upper_bound=stopped)
 
     def _cycle_tilt(
-        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+        self,
+        event: CycleEvent,
+        target: int,
+        tilt_now: float,
+        restarts: int = 0,
+        epsilon: float | None = None,
     ) -> float:
-        """The palm tilt (rad) for the cycle that starts with ``event``.
+        """The palm tilt (rad) for the cycle that starts with ``event``, as a forward roll.
 
-        ``restarts`` counts the times the episode's object stopped short and was tipped again.
+        For a roll toward the wrist the answer is that of the mirrored cycle (see
+        :meth:`geometry`); the caller flips its sign, as it flipped ``tilt_now``'s.
+        ``restarts`` counts the times the episode's object stopped short and was tipped again;
+        ``epsilon`` is the landing face's present epsilon (None: the policy's fixed one).
         """
         raise NotImplementedError
 
@@ -206,25 +313,29 @@ class PalmExpert(TiltPolicy):
     At the start of every contact cycle it solves eqs. 4-8 for the smallest tilt that carries
     the object over the next apex, or, on the cycle that lands on the target face, for a tilt
     that stops it there (E1 < 0); see :func:`controllers.palm_tilt.tilt_for_next_cycle`.
+    It rolls toward the fingertips, or toward the wrist (negative tilts, the mirrored cycles)
+    when only that direction tips every face over within the friction bound
+    (:meth:`roll_direction`, planned from the face the object is seen resting on).
     An object that stops short of the target (it stood still for STALL_TIME) is tipped again
     from where it rests by the first-cycle rule, each restart RETRY_TIP_STEP further past the
     tip-over tilt (within the friction bound).
 
+    The constructor only reads the prior: it works on any prism, at once.
+
     Args:
         env: The environment.
-        epsilon: The impact coefficient of eq. 2: ``"calibrated"`` (default: measured in this
-            expert's own closed loop, :func:`controllers.epsilon_loop.calibrate_epsilon_in_loop`,
-            a few seconds the first time for an object, then cached), ``"impact"`` (the
+        epsilon: The impact coefficient of eq. 2: ``"online"`` (default: learned from the
+            episode's own cycles, starting from the rigid-impact model with a soft-contact
+            prior, :class:`controllers.epsilon_online.OnlineEpsilon`), ``"impact"`` (the
             rigid-impact model of each landing edge, 1/16 for a cube), ``"paper"`` (the
-            paper's constant 0.5) or a number in [0, 1].
-        epsilon_value: For ``epsilon="calibrated"``, the value to use instead of calibrating:
-            one number, or one per landing face.
+            paper's constant 0.5), a number in [0, 1], or one number per face (e.g. values
+            calibrated offline by ``benchmarks.epsilon_loop``).
         margins: Margins of the tilt rule.
         velocity_window: Poses differenced for velocities.
         roll_back: Lay the palm flat when the object rolls on past the target, and once it
-            rests one face too far, tip it back toward the wrist (a negative tilt, just past
-            its backward tip-over) onto the target. False rolls on forward, as the paper's
-            palm controller does (its fingers catch an overshoot).
+            rests one face too far, tip it back the other way onto the target. False keeps
+            rolling in the planned direction, as the paper's palm controller does (its
+            fingers catch an overshoot).
         stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
             ``"flat"`` (default) the one nearest a flat palm, the most braking;
             ``"nearest"`` the one nearest the palm's present tilt, so that the palm has little
@@ -234,8 +345,7 @@ class PalmExpert(TiltPolicy):
     def __init__(
         self,
         env: gym.Env[Any, Any],
-        epsilon: str | float = "calibrated",
-        epsilon_value: float | Sequence[float] | None = None,
+        epsilon: str | float | Sequence[float] = EpsilonModel.ONLINE.value,
         margins: TiltMargins | None = None,
         velocity_window: int = 15,
         stop_at: str = "flat",
@@ -248,36 +358,53 @@ class PalmExpert(TiltPolicy):
             raise ValueError(f"stop_at={stop_at!r} is not allowed; choose 'nearest' or 'flat'")
         self.stop_at = stop_at
         prism = self.prism
-        if isinstance(epsilon, (int, float)) and not isinstance(epsilon, bool):
-            if not 0.0 <= float(epsilon) <= 1.0:
-                raise ValueError(f"epsilon={epsilon!r} is not allowed; give a number in [0, 1]")
-            self.epsilons = [float(epsilon)] * self.n_faces
-        elif epsilon == EpsilonModel.CALIBRATED.value:
-            if epsilon_value is None:
-                from controllers.epsilon_loop import calibrate_epsilon_in_loop
-
-                epsilon_value = calibrate_epsilon_in_loop(prism).per_face
-            values = np.atleast_1d(np.asarray(epsilon_value, dtype=float))
+        x = prism.com_yz
+        inertia = float(prism.inertia[0, 0])
+        #: The rigid-impact epsilon of each landing face (the online estimator's prior).
+        self.impact_epsilons = [
+            impact_epsilon(prism.mass, inertia, f.r0, f.r1, x) for f in prism.faces
+        ]
+        self.online = False
+        if isinstance(epsilon, str):
+            if epsilon == EpsilonModel.ONLINE.value:
+                self.online = True
+                self.epsilons = list(OnlineEpsilon(self.impact_epsilons).per_face)
+            elif epsilon == EpsilonModel.IMPACT.value:
+                self.epsilons = list(self.impact_epsilons)
+            elif epsilon == EpsilonModel.CALIBRATED.value:
+                raise ValueError(
+                    "epsilon='calibrated' is not a model PalmExpert computes; pass the "
+                    "calibrated values as data (one number or one per face), e.g. "
+                    "benchmarks.epsilon_loop.calibrate_epsilon_in_loop(prism).per_face"
+                )
+            else:
+                self.epsilons = [resolve_epsilon(epsilon)] * self.n_faces
+        else:
+            try:
+                values = np.atleast_1d(np.asarray(epsilon, dtype=float))
+            except (TypeError, ValueError):
+                values = np.array([np.nan])
             if values.size == 1:
                 values = np.full(self.n_faces, float(values[0]))
             if values.shape != (self.n_faces,) or not np.all((values >= 0) & (values <= 1)):
                 raise ValueError(
-                    f"epsilon_value={epsilon_value!r} is not allowed; give one number in [0, 1] "
-                    f"or {self.n_faces}, one per face"
+                    f"epsilon={epsilon!r} is not allowed; give a model name ('online', "
+                    f"'impact', 'paper'), a number in [0, 1] or {self.n_faces} of them, one "
+                    "per face"
                 )
             self.epsilons = [float(v) for v in values]
-        elif epsilon == EpsilonModel.IMPACT.value:
-            x = prism.com_yz
-            self.epsilons = [
-                impact_epsilon(prism.mass, float(prism.inertia[0, 0]), f.r0, f.r1, x)
-                for f in prism.faces
-            ]
-        else:
-            self.epsilons = [resolve_epsilon(epsilon)] * self.n_faces
         self.epsilon = epsilon
 
+    def _episode_epsilon(self) -> OnlineEpsilon | None:
+        return OnlineEpsilon(self.impact_epsilons) if self.online else None
+
     def _cycle_tilt(
-        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+        self,
+        event: CycleEvent,
+        target: int,
+        tilt_now: float,
+        restarts: int = 0,
+        epsilon: float | None = None,
     ) -> float:
         face = event.landing_face
         last = not event.first and face == target
@@ -288,19 +415,13 @@ class PalmExpert(TiltPolicy):
             # back), so each restart tips it RETRY_TIP_STEP further.
             tip = min(margins.tip_margin + restarts * RETRY_TIP_STEP, 0.25 * math.pi)
             margins = replace(margins, tip_margin=tip)
-        if event.backward:
-            # Tipping back over r0 (the first cycle of a roll toward the wrist): the mirror of
-            # eq. 8 at rest, just past the tip-over tilt pi/2 - phi0, within friction.
-            phi0 = self.prism.cycle_geometry(face).phi0
-            reach = allowed_tilt_range(self.mu, margins)[1]
-            return -min(tip_over_tilt(phi0) + margins.tip_margin, reach)
         if last and self.stop_at == "nearest":
             rest = min(max(tilt_now, margins.theta_min), margins.theta_max)
             margins = replace(margins, rest_tilt=rest)
         decision = tilt_for_next_cycle(
-            self.prism.cycle_geometry(face),
+            self.geometry(face, -1 if event.backward else 1),
             max(event.energy, 0.0),
-            self.epsilons[face],
+            self.epsilons[face] if epsilon is None else epsilon,
             self.prism.mass,
             GRAVITY,
             self.mu,
@@ -327,9 +448,14 @@ class NaiveTilt(TiltPolicy):
         self.margin = margin
 
     def _cycle_tilt(
-        self, event: CycleEvent, target: int, tilt_now: float, restarts: int = 0
+        self,
+        event: CycleEvent,
+        target: int,
+        tilt_now: float,
+        restarts: int = 0,
+        epsilon: float | None = None,
     ) -> float:
         if not event.first and event.landing_face == target:
             return 0.0
-        phi1 = self.prism.cycle_geometry(event.landing_face).phi1
+        phi1 = self.geometry(event.landing_face, -1 if event.backward else 1).phi1
         return naive_tilt(phi1, self.margin, mu=self.mu)

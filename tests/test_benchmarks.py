@@ -108,7 +108,7 @@ def test_calibrated_expert_says_clearly_when_calibration_is_missing(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     calibrated_epsilon.cache_clear()
-    monkeypatch.setitem(sys.modules, "controllers.epsilon_loop", None)
+    monkeypatch.setitem(sys.modules, "benchmarks.epsilon_loop", None)
     try:
         with pytest.raises(ControllerUnavailableError, match="calibrate_epsilon"):
             calibrated_epsilon(get_prism("cube"))
@@ -278,7 +278,7 @@ def test_controllers_are_prepared_once_per_distinct_cell(monkeypatch: pytest.Mon
     assert seen == [cell for cell in grid.cells if cell.controller == "recorder"]
 
 
-def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
+def test_preparing_the_calibrated_expert_calibrates_the_prior_its_env_will_ask_for(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     import benchmarks.grid as grid_module
@@ -288,18 +288,18 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
     asked: list[Any] = []
     monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
     cells = [
-        Cell.make("expert", prism="cube", target_face=1),
-        Cell.make("expert", prism="cube", mass=0.3, friction=1.0, target_face=1),
+        Cell.make("expert-calibrated", prism="cube", target_face=1),
+        Cell.make("expert-calibrated", prism="cube", mass=0.3, friction=1.0, target_face=1),
         Cell.make(
-            "expert",
+            "expert-calibrated",
             prism="trapezoid",
             initial_face=1,
             target_face=3,
             com_offset=(0.0, 0.002, 0.0),
             prior_mass=0.2,
         ),
-        Cell.make("expert", prism="cube", randomize=Randomization(mass=(0.1, 0.2))),
-        Cell.make("expert", prism="cube", mass=-1.0),
+        Cell.make("expert-calibrated", prism="cube", randomize=Randomization(mass=(0.1, 0.2))),
+        Cell.make("expert-calibrated", prism="cube", mass=-1.0),
     ]
     grid_module.prepare_controllers(cells)
     expected = []
@@ -310,11 +310,10 @@ def test_preparing_the_expert_calibrates_the_prior_its_env_will_ask_for(
     assert asked == expected  # not the randomised cell, nor the one the env refuses
 
 
-def test_preparing_the_full_expert_calibrates_the_prior_its_palm_expert_rolls(
+def test_the_default_experts_need_no_offline_calibration(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     import benchmarks.grid as grid_module
-    from benchmarks.evaluate import make_env
 
     asked: list[Any] = []
     monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
@@ -322,8 +321,5 @@ def test_preparing_the_full_expert_calibrates_the_prior_its_palm_expert_rolls(
         "expert-grasp", "GraspRoll-v0", prism="star", mass=1.0, rough_faces=0.001, end_tilt=0.1
     )
     nocorr = Cell.make("expert-grasp-nocorr", "GraspRoll-v0", **dict(cell.kwargs))
-    grid_module.prepare_controllers([cell, nocorr])
-    env = make_env(cell)
-    prior = env.unwrapped.prior.prism  # type: ignore[attr-defined]
-    env.close()
-    assert asked == [prior, prior]  # the smooth prior, not the rough simulated object
+    grid_module.prepare_controllers([cell, nocorr, Cell.make("expert", prism="star")])
+    assert asked == []  # they learn epsilon online

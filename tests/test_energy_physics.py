@@ -1,6 +1,6 @@
 """The energy model of Section IV against MuJoCo: a cube rolled over one edge on a fixed palm.
 
-The experiment is :func:`controllers.epsilon_calibration.measure_cycle` (it drives
+The experiment is :func:`benchmarks.epsilon_calibration.measure_cycle` (it drives
 :class:`~palm_roll_env.sim.HandSim` directly): the palm is held at a tilt ``theta`` by the arm
 mount's ``mount_tilt`` joint, the cube starts at the apex of the cycle landing on face 1 (centre
 of mass vertically above the pivot ``r0`` in the world frame) with a push of
@@ -21,7 +21,7 @@ Tolerance of eq. 1, ``E- = E0 + m g d0 (1 - sin(phi0 - theta))``: **5 % relative
   ``m g s sin(theta)`` more than eq. 1 assumes.
 
 ``E+`` is the rigid-pivot energy at the end of the lifting phase (the largest turn about ``r1``,
-or the next apex), see :mod:`controllers.epsilon_calibration`. MuJoCo's effective epsilon for
+or the next apex), see :mod:`benchmarks.epsilon_calibration`. MuJoCo's effective epsilon for
 the cube is 0.08-0.17 against the impact model's 1/16: the landing vertex sinks about 1.8 mm and
 the soft contact returns part of that energy, and the ratio grows with the tilt and the mass.
 """
@@ -32,14 +32,14 @@ import math
 
 import pytest
 
-import controllers.epsilon_calibration as calibration
-from controllers.epsilon import EpsilonCache, resolve_epsilon
-from controllers.epsilon_calibration import (
+import benchmarks.epsilon_calibration as calibration
+from benchmarks.epsilon_calibration import (
     calibrate_epsilon,
     calibration_cache_key,
     cycle_tilt_limit,
     measure_cycle,
 )
+from controllers.epsilon import EpsilonCache, resolve_epsilon
 from palm_roll_env.catalogue import get_prism
 from palm_roll_env.sim import HandSim
 

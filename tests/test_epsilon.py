@@ -203,5 +203,7 @@ def test_resolve_calibrated_reads_the_cache_and_says_when_it_is_missing(tmp_path
 
 
 def test_resolve_rejects_an_unknown_model():
-    with pytest.raises(ValueError, match="model must be one of 'paper', 'impact', 'calibrated'"):
+    with pytest.raises(
+        ValueError, match="model must be one of 'paper', 'impact', 'online', 'calibrated'"
+    ):
         resolve_epsilon("dart")

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
+from benchmarks.epsilon_loop import _samples_from_log, alike_faces
 from controllers.cycle_tracking import CycleEvent
-from controllers.epsilon_loop import _samples_from_log, alike_faces
 from palm_roll_env.catalogue import get_prism
 from palm_roll_env.constants import GRAVITY
 

@@ -9,10 +9,10 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.epsilon_loop import calibrate_epsilon_in_loop
 from controllers import NaiveTilt, PalmExpert
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonCache
-from controllers.epsilon_loop import calibrate_epsilon_in_loop
 from controllers.palm_policies import RETRY_TIP_STEP, STALL_NOISE, STALL_SPEED
 from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
@@ -35,7 +35,7 @@ def _episode(env: gym.Env, policy: PalmExpert | NaiveTilt, seed: int) -> dict:
 @pytest.mark.parametrize("mode", ["tilt", "full"])
 def test_the_expert_rolls_a_cube_one_face_in_either_action_mode(mode: str) -> None:
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=1, action_mode=mode)
-    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    policy = PalmExpert(env, epsilon=CUBE_EPSILON)
     info = _episode(env, policy, seed=0)
     assert info["is_success"], info
     log = policy.episode_log()
@@ -45,7 +45,7 @@ def test_the_expert_rolls_a_cube_one_face_in_either_action_mode(mode: str) -> No
 
 def test_the_expert_rolls_a_cube_two_faces_with_one_tilt_per_cycle() -> None:
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
-    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    policy = PalmExpert(env, epsilon=CUBE_EPSILON)
     info = _episode(env, policy, seed=1)
     assert info["is_success"]
     tilts = [theta for _, _, theta in policy.episode_log()]
@@ -102,8 +102,10 @@ def test_bad_expert_arguments_raise_value_errors_naming_them() -> None:
     env = gym.make("PalmRoll-v0")
     with pytest.raises(ValueError, match="epsilon"):
         PalmExpert(env, epsilon=1.5)
-    with pytest.raises(ValueError, match="epsilon_value"):
-        PalmExpert(env, epsilon="calibrated", epsilon_value=[0.1, 0.2])
+    with pytest.raises(ValueError, match="one per face"):
+        PalmExpert(env, epsilon=[0.1, 0.2])
+    with pytest.raises(ValueError, match="as data"):
+        PalmExpert(env, epsilon="calibrated")
     with pytest.raises(ValueError, match="stop_at"):
         PalmExpert(env, stop_at="never")
     with pytest.raises(ValueError, match="model must be one of"):
@@ -123,7 +125,7 @@ def test_the_closed_loop_calibration_is_cached(tmp_path) -> None:
 
 def test_each_restart_of_a_roll_that_fell_short_tips_the_object_further() -> None:
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
-    policy = PalmExpert(env, epsilon="calibrated", epsilon_value=CUBE_EPSILON)
+    policy = PalmExpert(env, epsilon=CUBE_EPSILON)
     event = CycleEvent(landing_face=1, first=True, energy=0.0)
     tilts = [policy._cycle_tilt(event, 2, 0.0, restarts=n) for n in range(4)]
     tip_over = np.pi / 4  # the cube's

@@ -1,12 +1,12 @@
 """Epsilon of eq. 2 calibrated in the closed loop the palm expert runs.
 
-The apex-drop experiment of :mod:`controllers.epsilon_calibration` measures one impact on a palm
+The apex-drop experiment of :mod:`benchmarks.epsilon_calibration` measures one impact on a palm
 held still. In the expert's own loop the palm is still moving toward the cycle's tilt while the
 object drops (the tilt is rate-limited), and that motion, the soft contacts and the fingers'
 give change how much energy survives a landing. This calibration measures the epsilon that
 makes eqs. 1-3 predict the expert's next apex:
 
-1. Start from the apex-drop values of :func:`~controllers.epsilon_calibration.calibrate_epsilon`.
+1. Start from the apex-drop values of :func:`~benchmarks.epsilon_calibration.calibrate_epsilon`.
    Run :class:`~controllers.palm_policies.PalmExpert` on PalmRoll-v0 (no vision noise) from
    every face of the prism, rolling as far as the palm allows (n - 1 faces), with the current
    per-face epsilons.
@@ -162,7 +162,7 @@ def calibrate_epsilon_in_loop(
     cached = [cache.get(k) for k in face_keys]
     if all(v is not None for v in cached):
         return LoopCalibration(tuple(float(v) for v in cached if v is not None), (), True)
-    from controllers.epsilon_calibration import calibrate_epsilon
+    from benchmarks.epsilon_calibration import calibrate_epsilon
 
     epsilons = np.array(calibrate_epsilon(prism, cache=cache).per_face, dtype=float)
     n = prism.n_faces
@@ -181,7 +181,7 @@ def calibrate_epsilon_in_loop(
                 require_reachable=False,
                 **env_kwargs,
             )
-            policy = PalmExpert(env, epsilon="calibrated", epsilon_value=epsilons)
+            policy = PalmExpert(env, epsilon=[float(v) for v in epsilons])
             for k in range(seeds):
                 obs, _ = env.reset(seed=(round_ * n + start) * seeds + k)
                 policy.reset()
