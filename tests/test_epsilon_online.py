@@ -19,7 +19,7 @@ CUBE = get_prism("cube")
 CUBE_CYCLE = CUBE.cycle_geometry(1)
 
 
-@pytest.mark.parametrize("epsilon", [0.05, 0.2, 0.6])
+@pytest.mark.parametrize("epsilon", [0.2, 0.6, 0.9])
 def test_a_sample_inverts_eqs_1_to_3_of_the_cycle_it_comes_from(epsilon: float) -> None:
     theta, e0 = 0.3, 0.05
     e1 = energy_after_cycle(e0, CUBE_CYCLE, theta, epsilon, CUBE.mass, GRAVITY)
