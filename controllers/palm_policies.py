@@ -48,6 +48,11 @@ STALL_TIME = 0.3
 STALL_NOISE = 2.5
 #: Extra tip margin (rad) per restart of a roll that fell short (see PalmExpert._cycle_tilt).
 RETRY_TIP_STEP = 0.05
+#: Largest uphill tilt (rad) with which the palm brakes a rolling object (see
+#: PalmExpert._cycle_tilt), and how far (rad) it stays from the tilt at which the landing
+#: face would tip the object back over its other end.
+MAX_BRAKE = 0.35
+BRAKE_MARGIN = 0.1
 
 
 class TiltPolicy:
@@ -79,6 +84,8 @@ class TiltPolicy:
         self._memory: list[dict[str, Any] | None] = []
         #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
         self.roll_back = False
+        #: Solve the first cycle's eq. 8 again at every step with the energy seen then.
+        self.resolve_first = False
         self._geometries = [self.prism.cycle_geometry(f) for f in range(self.n_faces)]
         #: Fixed epsilon of each landing face (PalmExpert sets it; unused by NaiveTilt).
         self.epsilons = [0.0] * self.n_faces
@@ -233,6 +240,18 @@ class TiltPolicy:
                 if not self.roll_back:
                     direction = memory["direction"]
                 event = tracker.restart(backward=direction < 0)
+            elif self.resolve_first and memory["log"]:
+                _, under_way, theta = memory["log"][-1]
+                if under_way.first and under_way.landing_face != target and theta != 0.0:
+                    # Eq. 8 again with the energy the object has now (the palm's own turn
+                    # gives it some): once that carries it over the apex, the palm need not
+                    # tip further.
+                    sign = -1 if under_way.backward else 1
+                    now = replace(under_way, energy=state.kinetic_energy)
+                    again = sign * self._cycle_tilt(
+                        now, target, sign * state.palm_tilt, memory["restarts"]
+                    )
+                    memory["theta"] = again if abs(again) < abs(theta) else theta
         if event is not None:
             self._learn(memory, event, state.resting_face)
             direction = -1 if event.backward else 1
@@ -353,6 +372,7 @@ class PalmExpert(TiltPolicy):
     ) -> None:
         super().__init__(env, velocity_window)
         self.roll_back = roll_back
+        self.resolve_first = True
         self.margins = margins or TiltMargins()
         if stop_at not in ("nearest", "flat"):
             raise ValueError(f"stop_at={stop_at!r} is not allowed; choose 'nearest' or 'flat'")
@@ -415,11 +435,18 @@ class PalmExpert(TiltPolicy):
             # back), so each restart tips it RETRY_TIP_STEP further.
             tip = min(margins.tip_margin + restarts * RETRY_TIP_STEP, 0.25 * math.pi)
             margins = replace(margins, tip_margin=tip)
+        geometry = self.geometry(face, -1 if event.backward else 1)
+        if not event.first:
+            # A rolling object may be braked by tilting uphill (a round prism rolls on over
+            # a flat palm), as far as the landing face keeps it from tipping back over its
+            # other end: phi0 - theta < pi/2, the dropping phase of eq. 1.
+            brake = min(MAX_BRAKE, 0.5 * math.pi - geometry.phi0 - BRAKE_MARGIN)
+            margins = replace(margins, theta_min=min(margins.theta_min, -max(brake, 0.0)))
         if last and self.stop_at == "nearest":
-            rest = min(max(tilt_now, margins.theta_min), margins.theta_max)
+            rest = min(max(tilt_now, 0.0), margins.theta_max)
             margins = replace(margins, rest_tilt=rest)
         decision = tilt_for_next_cycle(
-            self.geometry(face, -1 if event.backward else 1),
+            geometry,
             max(event.energy, 0.0),
             self.epsilons[face] if epsilon is None else epsilon,
             self.prism.mass,

@@ -434,7 +434,8 @@ class TiltMargins:
             rest only with the kick of the palm stopping there; 0.05 rad below it the palm
             grid's two-face cube rolls at mu = 1.0 succeeded in 45-50 % of the episodes
             against 90-100 % at the bound.
-        theta_min: smallest tilt (rad), in [0, pi/2).
+        theta_min: smallest tilt (rad), in (-pi/2, pi/2). Negative: the palm may brake a
+            rolling object by tilting its rolling direction uphill (friction bounds it too).
         theta_max: largest tilt the hand reaches (rad), in [theta_min, pi/2); default 60 deg.
         rest_tilt: preferred tilt of the last cycle (rad), in [0, pi/2); default 0, a flat
             palm, which stops the object best.
@@ -457,10 +458,13 @@ class TiltMargins:
             value = _finite(name, getattr(self, name))
             if not 0.0 <= value <= 0.25 * math.pi:
                 raise ValueError(f"{name} must lie in [0, pi/4] rad, got {value!r}")
-        for name in ("theta_min", "theta_max", "rest_tilt"):
+        for name in ("theta_max", "rest_tilt"):
             value = _finite(name, getattr(self, name))
             if not 0.0 <= value < _HALF_PI:
                 raise ValueError(f"{name} must lie in [0, pi/2) rad, got {value!r}")
+        value = _finite("theta_min", self.theta_min)
+        if not -_HALF_PI < value < _HALF_PI:
+            raise ValueError(f"theta_min must lie in (-pi/2, pi/2) rad, got {value!r}")
         if self.theta_max < self.theta_min:
             raise ValueError(
                 f"theta_max must be >= theta_min, got theta_max={self.theta_max!r}, "
@@ -502,9 +506,10 @@ class TiltDecision:
 
 
 def allowed_tilt_range(mu: float, margins: TiltMargins) -> tuple[float, float]:
-    """``[theta_min, min(theta_max, max(0, atan(mu) - friction_margin))]``.
+    """``[max(theta_min, -cap), min(theta_max, cap)]``, ``cap = max(0, atan(mu) - friction_margin)``.
 
-    ValueError if friction forbids even ``theta_min``.
+    Friction bounds an uphill (negative) tilt as it bounds a downhill one. ValueError if
+    friction forbids even ``theta_min``.
     """
     cap = max(0.0, friction_tilt_limit(mu) - margins.friction_margin)
     hi = min(margins.theta_max, cap)
@@ -514,7 +519,7 @@ def allowed_tilt_range(mu: float, margins: TiltMargins) -> tuple[float, float]:
             f"{margins.friction_margin!r}, below theta_min={margins.theta_min!r}; lower "
             "theta_min or friction_margin"
         )
-    return margins.theta_min, hi
+    return max(margins.theta_min, -cap), hi
 
 
 def tilt_for_next_cycle(
