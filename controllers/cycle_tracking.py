@@ -202,6 +202,11 @@ class CycleTracker:
         self._noise_samples = 0
 
     @property
+    def noise_free(self) -> bool:
+        """Whether the vision counts as noise-free (fit residual below NOISE_FREE_RMS)."""
+        return self._noise_sq <= NOISE_FREE_RMS * NOISE_FREE_RMS
+
+    @property
     def speed_noise(self) -> float:
         """RMS speed (m/s) the centre-of-mass velocity estimate shows for an object at rest.
 

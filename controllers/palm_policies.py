@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.cycle_tracking import CycleEvent, CycleTracker
+from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.epsilon_online import OnlineEpsilon, epsilon_sample
 from controllers.palm_tilt import (
@@ -35,6 +35,7 @@ from controllers.palm_tilt import (
 )
 from palm_roll_env.constants import GRAVITY
 from palm_roll_env.prism import CycleGeometry
+from palm_roll_env.roll_plan import RollDirection, roll_plan
 
 __all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
 
@@ -48,6 +49,15 @@ STALL_TIME = 0.3
 STALL_NOISE = 2.5
 #: Extra tip margin (rad) per restart of a roll that fell short (see PalmExpert._cycle_tilt).
 RETRY_TIP_STEP = 0.05
+#: Share of the palm's own turn's energy a tipping object is counted on to keep (see
+#: PalmExpert._cycle_tilt).
+FLICK_SHARE = 0.5
+#: How far (rad) below the flick's tilt the palm must start for the flick rule.
+FLICK_RUN = 0.2
+#: Share of the energy a tipping object turns with that eq. 8 counts on, and how far (rad)
+#: it must have turned about its pivot before the palm starts down (PalmExpert._tipping_tilt).
+TIP_SHARE = 0.8
+TIP_START = 0.02
 #: Largest uphill tilt (rad) with which the palm brakes a rolling object (see
 #: PalmExpert._cycle_tilt), and how far (rad) it stays from the tilt at which the landing
 #: face would tip the object back over its other end.
@@ -78,15 +88,16 @@ class TiltPolicy:
         self._a0 = np.asarray(base.tilt_action(0.0), dtype=np.float64)
         self._slope = np.asarray(base.tilt_action(0.1), dtype=np.float64) - self._a0
         self._slope /= 0.1
+        #: How fast the palm turns (rad/s): the env's rate limit of the tilt (its action).
+        self.tilt_rate = float(getattr(base, "max_tilt_rate", 0.0))
         self._single_action = self._a0.shape == (1,)
         self._a0_item = float(self._a0[0]) if self._single_action else 0.0
         self._slope_item = float(self._slope[0]) if self._single_action else 0.0
         self._memory: list[dict[str, Any] | None] = []
         #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
         self.roll_back = False
-        #: Solve the first cycle's eq. 8 again at every step with the energy seen then.
-        self.resolve_first = False
         self._geometries = [self.prism.cycle_geometry(f) for f in range(self.n_faces)]
+        self._inertia_x = float(self.prior.inertia_x)
         #: Fixed epsilon of each landing face (PalmExpert sets it; unused by NaiveTilt).
         self.epsilons = [0.0] * self.n_faces
 
@@ -172,22 +183,40 @@ class TiltPolicy:
         online: OnlineEpsilon | None = memory["epsilon"]
         return self.epsilons[face] if online is None else online.epsilon(face)
 
-    def roll_direction(self, face: int, target: int, shortest: bool = False) -> int:
+    def roll_direction(
+        self,
+        face: int,
+        target: int,
+        spot: tuple[float, float] | None = None,
+        prefer: int | None = None,
+    ) -> int:
         """+1 to roll from ``face`` to ``target`` toward the fingertips, -1 toward the wrist.
 
-        Forward when every face the object may come to rest on along the way tips over
-        within the allowed tilt (friction, reach); else backward when that direction does;
-        else forward. With ``shortest`` (a restart during the episode, e.g. one face past the
-        target) the direction that passes fewer faces wins among those that tip.
+        The plan of :func:`palm_roll_env.roll_plan.roll_plan` from the prior's prism, the face
+        the object is seen resting on and its observed spot (hand x, z of the centre of mass):
+        forward when that fits the hand, else backward when that does. ``prefer`` (a restart
+        during the episode, e.g. back from one face past the target) is tried first. When no
+        direction is reachable, the one in which every face tips over within the friction
+        bound, ``prefer`` (else forward) first.
         """
-        n = self.n_faces
-        directions = [1, -1]
-        if shortest and (face - target) % n < (target - face) % n:
-            directions = [-1, 1]
-        for direction in directions:
-            if self._tips_within_reach(face, target, direction):
-                return direction
-        return 1
+        if face == target:
+            return 1 if prefer is None else prefer
+        order = [RollDirection(prefer)] if prefer is not None else []
+        for direction in order:
+            plan = roll_plan(self.prism, face, target, spot, direction=direction)
+            if plan.reachable:
+                return plan.direction.sign
+        try:
+            plan = roll_plan(self.prism, face, target, spot)
+        except ValueError:  # a spot the plan refuses (e.g. not finite): tip test only
+            plan = None
+        if plan is not None and plan.reachable:
+            return plan.direction.sign
+        signs = (1, -1) if prefer is None else (prefer, -prefer)
+        for sign in signs:
+            if self._tips_within_reach(face, target, sign):
+                return sign
+        return signs[0]
 
     def _tips_within_reach(self, face: int, target: int, direction: int) -> bool:
         reach = allowed_tilt_range(self.mu, TiltMargins())[1]
@@ -200,6 +229,16 @@ class TiltPolicy:
                 return False
             f = (f + direction) % n
         return True
+
+    def observed_spot(
+        self, tracker: CycleTracker, observation: NDArray[np.float64]
+    ) -> tuple[float, float]:
+        """Hand (x, z) of the estimated centre of mass: where on the palm the object is."""
+        state = tracker.state
+        assert state is not None
+        palm = observation[tracker.layout.blocks["palm_pos"]]
+        local = state.palm_rot.T @ (state.com - palm)
+        return float(local[0]), float(local[2])
 
     def geometry(self, face: int, direction: int) -> CycleGeometry:
         """The cycle triangle of landing face ``face`` rolling in ``direction`` (+1 or -1).
@@ -222,7 +261,8 @@ class TiltPolicy:
         target = memory["target"]
         if memory["direction"] is None:
             # The first observation: the plan, from the face the object is seen resting on.
-            memory["direction"] = self.roll_direction(state.resting_face, target)
+            spot = self.observed_spot(tracker, observation)
+            memory["direction"] = self.roll_direction(state.resting_face, target, spot)
             if memory["direction"] < 0:
                 event = tracker.restart(backward=True)
         # Done once the tracker is on the target face and the object rests on it; an object
@@ -236,22 +276,22 @@ class TiltPolicy:
             if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
                 memory["restarts"] += 1
-                direction = self.roll_direction(state.resting_face, target, shortest=True)
-                if not self.roll_back:
-                    direction = memory["direction"]
-                event = tracker.restart(backward=direction < 0)
-            elif self.resolve_first and memory["log"]:
-                _, under_way, theta = memory["log"][-1]
-                if under_way.first and under_way.landing_face != target and theta != 0.0:
-                    # Eq. 8 again with the energy the object has now (the palm's own turn
-                    # gives it some): once that carries it over the apex, the palm need not
-                    # tip further.
-                    sign = -1 if under_way.backward else 1
-                    now = replace(under_way, energy=state.kinetic_energy)
-                    again = sign * self._cycle_tilt(
-                        now, target, sign * state.palm_tilt, memory["restarts"]
+                direction = memory["direction"]
+                if self.roll_back:
+                    # From where it rests now; one face past the target, back the other way.
+                    past = state.resting_face == (target + direction) % self.n_faces
+                    direction = self.roll_direction(
+                        state.resting_face,
+                        target,
+                        self.observed_spot(tracker, observation),
+                        prefer=-direction if past else direction,
                     )
-                    memory["theta"] = again if abs(again) < abs(theta) else theta
+                    memory["direction"] = direction
+                event = tracker.restart(backward=direction < 0)
+        if event is None and not done and memory["log"] and tracker.noise_free:
+            _, under_way, theta = memory["log"][-1]
+            if under_way.first and under_way.landing_face != target and theta != 0.0:
+                memory["theta"] = self._tipping_tilt(state, under_way, theta)
         if event is not None:
             self._learn(memory, event, state.resting_face)
             direction = -1 if event.backward else 1
@@ -273,6 +313,35 @@ class TiltPolicy:
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
         return memory["theta"]
+
+    def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
+        """Eq. 8 again, while the object tips over its pivot: the least tilt that still lifts it
+        to the apex with the energy it turns with now (no higher than the cycle's ``theta``).
+
+        Turned by ``psi`` about its pivot r1 (relative to resting on the face) and turning at
+        ``w``, the object reaches the apex over a palm at tilt ``t`` if
+        ``TIP_SHARE * 1/2 (Ic + m d1^2) w^2 >= m g d1 (1 - sin(phi1 + t + psi))``. Once it has
+        turned ``TIP_START`` the palm need not wait for the apex to start down: it lands on
+        the next face with the palm flatter. Noise-free vision only (``psi`` is an angle of
+        the pose estimate).
+        """
+        sign = -1 if cycle.backward else 1
+        g = self.geometry(cycle.landing_face, sign)
+        rot_in_hand = state.palm_rot.T @ state.rot
+        turned = math.atan2(rot_in_hand[2, 1], rot_in_hand[1, 1])
+        psi = sign * math.remainder(turned - self._orientations[cycle.landing_face], 2 * math.pi)
+        if psi < TIP_START:
+            return theta
+        w = sign * float(state.angular_velocity @ state.palm_rot[:, 0])
+        if w <= 0.0:
+            return theta
+        mg_d1 = self.prism.mass * GRAVITY * g.d1
+        energy = TIP_SHARE * 0.5 * (self._inertia_x + self.prism.mass * g.d1**2) * w * w
+        lift = 1.0 - energy / mg_d1
+        if lift <= -1.0:
+            return 0.0
+        needed = max(math.asin(min(lift, 1.0)) - g.phi1 - psi, 0.0)
+        return sign * min(needed, sign * theta)
 
     def _learn(self, memory: dict[str, Any], event: CycleEvent, resting_face: int) -> None:
         """Feed the online epsilon the cycle that ``event`` ends (see controllers.epsilon_online).
@@ -372,7 +441,6 @@ class PalmExpert(TiltPolicy):
     ) -> None:
         super().__init__(env, velocity_window)
         self.roll_back = roll_back
-        self.resolve_first = True
         self.margins = margins or TiltMargins()
         if stop_at not in ("nearest", "flat"):
             raise ValueError(f"stop_at={stop_at!r} is not allowed; choose 'nearest' or 'flat'")
@@ -429,13 +497,35 @@ class PalmExpert(TiltPolicy):
         face = event.landing_face
         last = not event.first and face == target
         margins = self.margins
+        geometry = self.geometry(face, -1 if event.backward else 1)
+        if event.first:
+            # Eq. 8 with the energy the palm's own turn gives the object: resting on the face
+            # it turns with the palm at the rate limit, and when the palm stops the object
+            # keeps turning about its pivot r1, with 1/2 (Ic + m d1^2) rate^2 if it kept it
+            # all (counted at FLICK_SHARE). It tips over below pi/2 - phi1 (0.13-0.15 rad
+            # below it for the cube) and lands with the palm flatter. Only from a palm far
+            # enough below that tilt to reach the rate limit on the way (FLICK_RUN).
+            flick = 0.5 * (self._inertia_x + self.prism.mass * geometry.d1**2)
+            flick *= FLICK_SHARE * self.tilt_rate**2
+            decision = tilt_for_next_cycle(
+                geometry,
+                max(event.energy, flick),
+                1.0,
+                self.prism.mass,
+                GRAVITY,
+                self.mu,
+                first_cycle=True,
+                last_cycle=False,
+                margins=replace(margins, energy_margin=0.0),
+            )
+            if decision.theta - tilt_now >= FLICK_RUN:
+                return decision.theta
         if event.first and restarts:
             # The object stopped short: tipping it again as before may only bring it back
             # to the same stop (it crept over the apex and laying the palm flat rolled it
             # back), so each restart tips it RETRY_TIP_STEP further.
             tip = min(margins.tip_margin + restarts * RETRY_TIP_STEP, 0.25 * math.pi)
             margins = replace(margins, tip_margin=tip)
-        geometry = self.geometry(face, -1 if event.backward else 1)
         if not event.first:
             # A rolling object may be braked by tilting uphill (a round prism rolls on over
             # a flat palm), as far as the landing face keeps it from tipping back over its

@@ -506,7 +506,9 @@ class TiltDecision:
 
 
 def allowed_tilt_range(mu: float, margins: TiltMargins) -> tuple[float, float]:
-    """``[max(theta_min, -cap), min(theta_max, cap)]``, ``cap = max(0, atan(mu) - friction_margin)``.
+    """``[max(theta_min, -cap), min(theta_max, cap)]``, ``cap = max(0, atan(mu) - margin)``.
+
+    ``margin`` is ``margins.friction_margin``.
 
     Friction bounds an uphill (negative) tilt as it bounds a downhill one. ValueError if
     friction forbids even ``theta_min``.

@@ -5,6 +5,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
@@ -13,9 +15,11 @@ from benchmarks.epsilon_loop import calibrate_epsilon_in_loop
 from controllers import NaiveTilt, PalmExpert
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonCache
-from controllers.palm_policies import RETRY_TIP_STEP, STALL_NOISE, STALL_SPEED
+from controllers.palm_policies import FLICK_SHARE, RETRY_TIP_STEP, STALL_NOISE, STALL_SPEED
 from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
+from palm_roll_env.prism_family import random_prism
+from palm_roll_env.roll_plan import roll_plan
 
 #: The closed-loop epsilon of the 0.5 kg cube is about 0.17; a fixed value keeps tests fast.
 CUBE_EPSILON = 0.17
@@ -49,8 +53,15 @@ def test_the_expert_rolls_a_cube_two_faces_with_one_tilt_per_cycle() -> None:
     info = _episode(env, policy, seed=1)
     assert info["is_success"]
     tilts = [theta for _, _, theta in policy.episode_log()]
-    # First cycle: just past the cube's 45 degree tip-over; last cycle: palm laid flat.
-    assert np.degrees(tilts[0]) == pytest.approx(45.0 + np.degrees(0.05), abs=1e-6)
+    # First cycle: eq. 8 with the energy the palm's turn gives the cube (FLICK_SHARE of
+    # 1/2 (Ic + m d1^2) rate^2), below its 45 degree tip-over; last cycle: palm laid flat.
+    prism = policy.prism
+    d1 = prism.cycle_geometry(0).d1
+    pivot_inertia = env.unwrapped.prior.inertia_x + prism.mass * d1**2
+    flick = FLICK_SHARE * 0.5 * pivot_inertia * env.unwrapped.max_tilt_rate**2
+    expected = np.arcsin(1.0 - flick / (prism.mass * 9.81 * d1)) - np.pi / 4
+    assert tilts[0] == pytest.approx(expected, abs=1e-3)
+    assert np.pi / 4 - 0.2 < tilts[0] < np.pi / 4
     assert tilts[-1] == 0.0
     assert 0.0 < tilts[1] < tilts[0]
 
@@ -127,7 +138,8 @@ def test_each_restart_of_a_roll_that_fell_short_tips_the_object_further() -> Non
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
     policy = PalmExpert(env, epsilon=CUBE_EPSILON)
     event = CycleEvent(landing_face=1, first=True, energy=0.0)
-    tilts = [policy._cycle_tilt(event, 2, 0.0, restarts=n) for n in range(4)]
+    # From a palm already tilted (no run-up for the flick of the first tip).
+    tilts = [policy._cycle_tilt(event, 2, 0.7, restarts=n) for n in range(4)]
     tip_over = np.pi / 4  # the cube's
     assert tilts[0] == pytest.approx(tip_over + policy.margins.tip_margin)
     np.testing.assert_allclose(np.diff(tilts[:3]), RETRY_TIP_STEP)
@@ -154,7 +166,9 @@ def test_an_object_rolled_one_face_too_far_is_stopped_and_rolled_back() -> None:
     assert info["is_success"]
     backward = [(event, theta) for _, event, theta in log if event.backward]
     assert backward and backward[0][0].first and backward[0][0].landing_face == 3
-    assert backward[0][1] < -np.pi / 4  # past the cube's backward tip-over
+    # Tipped back toward the wrist: a negative tilt near the cube's 45 degree tip-over (the
+    # flick of a palm turning from flat tips it below).
+    assert -np.pi / 4 - 0.25 < backward[0][1] < -np.pi / 4 + 0.2
     assert all(theta == 0.0 for event, theta in backward if not event.first)
     info, log = outcomes[False]
     assert not info["is_success"]
@@ -196,3 +210,72 @@ def test_the_tracker_knows_how_fast_its_noise_makes_a_resting_object_seem(noise:
         # 5 mm of noise makes a still cube seem to move at about 5 cm/s.
         assert tracker.speed_noise == pytest.approx(rms, rel=0.2)
         assert max(speeds) < STALL_SPEED + STALL_NOISE * tracker.speed_noise
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    convex=st.booleans(),
+    data=st.data(),
+    noise=st.sampled_from([0.0, 0.005]),
+)
+def test_the_expert_runs_on_any_prism_and_reachable_pair_without_raising(
+    seed: int, convex: bool, data: st.DataObject, noise: float
+) -> None:
+    prism = random_prism(np.random.default_rng(seed), convex=convex)
+    stable = [f for f in range(prism.n_faces) if prism.is_stable(f)]
+    start = data.draw(st.sampled_from(stable), label="initial_face")
+    target = data.draw(st.sampled_from(stable), label="target_face")
+    assume(roll_plan(prism, start, target).reachable)
+    env = gym.make(
+        "PalmRoll-v0",
+        prism=prism,
+        initial_face=start,
+        target_face=target,
+        vision_noise_std=noise,
+    )
+    policy = PalmExpert(env)  # the constructor only reads the prior
+    obs, _ = env.reset(seed=seed % 1000)
+    for _ in range(50):
+        action, _ = policy.predict(obs)
+        assert env.action_space.contains(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert policy.episode_log()  # at least the first cycle was planned
+    env.close()
+
+
+def test_a_target_behind_the_start_is_reached_rolling_toward_the_wrist() -> None:
+    # The plan rolls backward when the forward roll does not fit: from the cube's face 1 to
+    # face 0 forward is three faces (120 mm), backward one.
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=1, target_face=0)
+    policy = PalmExpert(env)
+    plan = roll_plan(policy.prism, 1, 0, (0.0, 0.03))
+    assert plan.reachable and plan.direction.sign == -1
+    assert policy.roll_direction(1, 0, (0.0, 0.03)) == -1
+    assert policy.roll_direction(0, 1, (0.0, -0.027)) == 1
+
+
+def test_a_backward_cycle_is_the_forward_cycle_mirrored() -> None:
+    env = gym.make("PalmRoll-v0", prism="trapezoid")
+    policy = PalmExpert(env, epsilon="impact")
+    forward = policy.geometry(1, 1)
+    backward = policy.geometry(1, -1)
+    assert (backward.d0, backward.d1) == (forward.d1, forward.d0)
+    assert (backward.phi0, backward.phi1) == (forward.phi1, forward.phi0)
+    # Tipping back from rest: just past pi/2 - phi0 of the resting face, as a negative tilt.
+    event = CycleEvent(landing_face=1, first=True, energy=0.0, backward=True)
+    tilt = policy._cycle_tilt(event, 0, 0.8, restarts=1)
+    assert tilt > np.pi / 2 - forward.phi0
+
+
+def test_the_online_expert_refines_its_epsilon_from_the_cycles_it_sees() -> None:
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=3)
+    policy = PalmExpert(env)
+    info = _episode(env, policy, seed=0)
+    online = policy._memory[0]["epsilon"]
+    assert online.factors  # at least one landing was learned from
+    assert info["is_success"]
+    prior = PalmExpert(env).epsilons[0]
+    assert online.epsilon(0) != prior
