@@ -52,12 +52,16 @@ RETRY_TIP_STEP = 0.05
 #: Share of the palm's own turn's energy a tipping object is counted on to keep (see
 #: PalmExpert._cycle_tilt).
 FLICK_SHARE = 0.5
+#: How much smaller (rad) the next face's tip-over must be for the flick (PalmExpert.flicks).
+FLICK_GAP = 0.02
 #: How far (rad) below the flick's tilt the palm must start for the flick rule.
 FLICK_RUN = 0.2
 #: Share of the energy a tipping object turns with that eq. 8 counts on, and how far (rad)
 #: it must have turned about its pivot before the palm starts down (PalmExpert._tipping_tilt).
 TIP_SHARE = 0.8
 TIP_START = 0.02
+#: How far (rad) the palm keeps from tipping the object off the target face it rests on.
+REST_MARGIN = 0.2
 #: Largest uphill tilt (rad) with which the palm brakes a rolling object (see
 #: PalmExpert._cycle_tilt), and how far (rad) it stays from the tilt at which the landing
 #: face would tip the object back over its other end.
@@ -290,7 +294,12 @@ class TiltPolicy:
                 event = tracker.restart(backward=direction < 0)
         if event is None and not done and memory["log"] and tracker.noise_free:
             _, under_way, theta = memory["log"][-1]
-            if under_way.first and under_way.landing_face != target and theta != 0.0:
+            if (
+                under_way.first
+                and under_way.landing_face != target
+                and theta != 0.0
+                and self.flicks(under_way.landing_face, -1 if under_way.backward else 1)
+            ):
                 memory["theta"] = self._tipping_tilt(state, under_way, theta)
         if event is not None:
             self._learn(memory, event, state.resting_face)
@@ -313,6 +322,24 @@ class TiltPolicy:
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
         return memory["theta"]
+
+    def flicks(self, face: int, direction: int) -> bool:
+        """Whether tipping off ``face`` (rolling in ``direction``) calls for the flick.
+
+        When the next face the object can rest on tips over at a much smaller tilt
+        (FLICK_GAP), a palm tipped to this face's tip-over cannot come down in time for the
+        object to stop there: the first tip then counts on the palm's own turn (eq. 8 with its
+        energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
+        """
+        n = self.n_faces
+        here = tip_over_tilt(self.geometry(face, direction).phi1)
+        nxt = (face + direction) % n
+        for _ in range(n - 1):
+            if self.prism.is_stable(nxt):
+                break
+            nxt = (nxt + direction) % n
+        there = tip_over_tilt(self.geometry(nxt, direction).phi1)
+        return there < here - FLICK_GAP
 
     def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
         """Eq. 8 again, while the object tips over its pivot: the least tilt that still lifts it
@@ -498,7 +525,7 @@ class PalmExpert(TiltPolicy):
         last = not event.first and face == target
         margins = self.margins
         geometry = self.geometry(face, -1 if event.backward else 1)
-        if event.first:
+        if event.first and self.flicks(face, -1 if event.backward else 1):
             # Eq. 8 with the energy the palm's own turn gives the object: resting on the face
             # it turns with the palm at the rate limit, and when the palm stops the object
             # keeps turning about its pivot r1, with 1/2 (Ic + m d1^2) rate^2 if it kept it
@@ -532,9 +559,15 @@ class PalmExpert(TiltPolicy):
             # other end: phi0 - theta < pi/2, the dropping phase of eq. 1.
             brake = min(MAX_BRAKE, 0.5 * math.pi - geometry.phi0 - BRAKE_MARGIN)
             margins = replace(margins, theta_min=min(margins.theta_min, -max(brake, 0.0)))
-        if last and self.stop_at == "nearest":
-            rest = min(max(tilt_now, 0.0), margins.theta_max)
-            margins = replace(margins, rest_tilt=rest)
+        if last:
+            # The object is to rest on this face: a flat palm, unless the face is nearly
+            # unstable on one side (its centre of mass near one end), where the palm keeps
+            # REST_MARGIN from the tilt that would tip it over that end.
+            forward_tip, backward_tip = tip_over_tilt(geometry.phi1), tip_over_tilt(geometry.phi0)
+            lo, hi = -backward_tip + REST_MARGIN, forward_tip - REST_MARGIN
+            rest = 0.0 if self.stop_at == "flat" else min(max(tilt_now, 0.0), margins.theta_max)
+            rest = min(max(rest, lo), hi) if lo <= hi else 0.5 * (lo + hi)
+            margins = replace(margins, rest_tilt=rest, theta_min=min(margins.theta_min, rest))
         decision = tilt_for_next_cycle(
             geometry,
             max(event.energy, 0.0),

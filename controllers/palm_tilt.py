@@ -437,8 +437,8 @@ class TiltMargins:
         theta_min: smallest tilt (rad), in (-pi/2, pi/2). Negative: the palm may brake a
             rolling object by tilting its rolling direction uphill (friction bounds it too).
         theta_max: largest tilt the hand reaches (rad), in [theta_min, pi/2); default 60 deg.
-        rest_tilt: preferred tilt of the last cycle (rad), in [0, pi/2); default 0, a flat
-            palm, which stops the object best.
+        rest_tilt: preferred tilt of the last cycle (rad), in (-pi/2, pi/2); default 0, a
+            flat palm, which stops the object best.
     """
 
     energy_margin: float = 0.05
@@ -458,13 +458,13 @@ class TiltMargins:
             value = _finite(name, getattr(self, name))
             if not 0.0 <= value <= 0.25 * math.pi:
                 raise ValueError(f"{name} must lie in [0, pi/4] rad, got {value!r}")
-        for name in ("theta_max", "rest_tilt"):
+        value = _finite("theta_max", self.theta_max)
+        if not 0.0 <= value < _HALF_PI:
+            raise ValueError(f"theta_max must lie in [0, pi/2) rad, got {value!r}")
+        for name in ("theta_min", "rest_tilt"):
             value = _finite(name, getattr(self, name))
-            if not 0.0 <= value < _HALF_PI:
-                raise ValueError(f"{name} must lie in [0, pi/2) rad, got {value!r}")
-        value = _finite("theta_min", self.theta_min)
-        if not -_HALF_PI < value < _HALF_PI:
-            raise ValueError(f"theta_min must lie in (-pi/2, pi/2) rad, got {value!r}")
+            if not -_HALF_PI < value < _HALF_PI:
+                raise ValueError(f"{name} must lie in (-pi/2, pi/2) rad, got {value!r}")
         if self.theta_max < self.theta_min:
             raise ValueError(
                 f"theta_max must be >= theta_min, got theta_max={self.theta_max!r}, "
