@@ -49,6 +49,9 @@ STALL_TIME = 0.3
 STALL_NOISE = 2.5
 #: Extra tip margin (rad) per restart of a roll that fell short (see PalmExpert._cycle_tilt).
 RETRY_TIP_STEP = 0.05
+#: How near (rad) the palm must be to a cycle's tilt when the face lands for the online
+#: epsilon to learn from the cycle (PalmExpert._learn).
+LANDING_TILT_TOLERANCE = 0.1
 #: Share of the palm's own turn's energy a tipping object is counted on to keep (see
 #: PalmExpert._cycle_tilt).
 FLICK_SHARE = 0.5
@@ -176,6 +179,7 @@ class TiltPolicy:
             "restarts": 0,
             "log": [],
             "epsilon": self._episode_epsilon(),
+            "landing_tilt": None,
         }
 
     def _episode_epsilon(self) -> OnlineEpsilon | None:
@@ -272,6 +276,10 @@ class TiltPolicy:
         # Done once the tracker is on the target face and the object rests on it; an object
         # that stopped short elsewhere (the tracker ran ahead of it) is tipped again.
         done = tracker.base_face == target and state.resting_face == target
+        if event is None and memory["landing_tilt"] is None and memory["log"]:
+            under_way = memory["log"][-1][1]
+            if not under_way.first and state.resting_face == under_way.landing_face:
+                memory["landing_tilt"] = state.palm_tilt
         if event is None and not done:
             v0, v1, v2 = state.velocity.tolist()
             speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
@@ -321,6 +329,7 @@ class TiltPolicy:
                     self.epsilon_estimate(memory, event.landing_face),
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
+            memory["landing_tilt"] = None
         return memory["theta"]
 
     def flicks(self, face: int, direction: int) -> bool:
@@ -375,10 +384,10 @@ class TiltPolicy:
 
         A cycle under way that landed (not a first cycle) is followed by ``event``: the next
         cycle in the same direction (its E0 is the E1 of the cycle that ended) or a restart
-        from the face it landed on (it did not reach the next apex: an upper bound). The
-        sample takes the cycle's commanded tilt for both phases, as the tilt rule does (the
-        palm is still turning toward it while the object drops): the epsilon learned is the
-        one that makes eqs. 1-3 predict this controller's own next apex.
+        from the face it landed on (it did not reach the next apex: an upper bound). Eqs. 1-3
+        describe the cycle at its tilt: the sample is taken only when the palm, seen when the
+        face landed, was within LANDING_TILT_TOLERANCE of it (after a steep first tip the
+        palm is still coming down when the object lands).
         """
         online: OnlineEpsilon | None = memory["epsilon"]
         if online is None or not memory["log"]:
@@ -386,6 +395,9 @@ class TiltPolicy:
         _, previous, theta = memory["log"][-1]
         if previous.first or (previous.backward != event.backward and not event.first):
             return
+        landed = memory["landing_tilt"]
+        if landed is None or abs(landed - theta) > LANDING_TILT_TOLERANCE:
+            return  # the palm had not reached the cycle's tilt when the face landed
         face = previous.landing_face
         direction = -1 if previous.backward else 1
         stopped = event.first
