@@ -5,8 +5,8 @@ pose by the rigid fit of the known corners (:func:`palm_roll_env.vision.estimate
 velocities by finite differences of consecutive estimated poses, its kinetic energy by eq. 5 --
 and follows the contact cycles:
 
-* the **pivot** is the hull vertex ``r1`` of the face the object rolls off (the vertex that
-  touches the palm furthest down the rolling direction, hand +z);
+* the **pivot** is the hull vertex of the face the object rolls off that leads in the rolling
+  direction: ``r1`` rolling toward the fingertips (hand +z), ``r0`` rolling toward the wrist;
 * a **new cycle** starts when the centre of mass passes the apex, i.e. crosses the vertical
   through the pivot, moving down the rolling direction; its landing edge is the next face and
   its ``E0`` is the kinetic energy estimated at that moment;

@@ -8,8 +8,11 @@ one :class:`~controllers.cycle_tracking.CycleTracker` per environment of the bat
 where ``episode_start`` is True.
 
 They are built from an environment (``PalmExpert(env)``) but read from it only the object's
-prior (``env.unwrapped.prior``), the control period, and how a palm tilt maps to an action
-(``env.unwrapped.tilt_action``); they act only through actions and see only observations.
+prior (``env.unwrapped.prior``), the control period, how a palm tilt maps to an action
+(``env.unwrapped.tilt_action``) and how fast the palm may turn (``max_tilt_rate``); they act
+only through actions and see only observations. The roll's direction comes from
+:func:`palm_roll_env.roll_plan.roll_plan` of the prior's prism, the observed resting face and
+the observed spot.
 """
 
 from __future__ import annotations
