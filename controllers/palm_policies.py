@@ -309,7 +309,7 @@ class TiltPolicy:
                 under_way.first
                 and under_way.landing_face != target
                 and theta != 0.0
-                and self.flicks(under_way.landing_face, -1 if under_way.backward else 1)
+                and self.flicks(under_way.landing_face, -1 if under_way.backward else 1, target)
             ):
                 memory["theta"] = self._tipping_tilt(state, under_way, theta)
         if event is not None:
@@ -335,13 +335,15 @@ class TiltPolicy:
             memory["landing_tilt"] = None
         return memory["theta"]
 
-    def flicks(self, face: int, direction: int) -> bool:
+    def flicks(self, face: int, direction: int, target: int) -> bool:
         """Whether tipping off ``face`` (rolling in ``direction``) calls for the flick.
 
-        When the next face the object can rest on tips over at a much smaller tilt
-        (FLICK_GAP), a palm tipped to this face's tip-over cannot come down in time for the
-        object to stop there: the first tip then counts on the palm's own turn (eq. 8 with its
-        energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
+        When the next face the object can rest on is the target, or tips over at a smaller
+        tilt (by FLICK_GAP), a palm tipped to this face's tip-over cannot come down in time for
+        the object to stop there: the first tip then counts on the palm's own turn (eq. 8
+        with its energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
+        Elsewhere (a cube rolled on over several faces) the steeper tip's energy carries the
+        object over the next apexes.
         """
         n = self.n_faces
         here = tip_over_tilt(self.geometry(face, direction).phi1)
@@ -351,7 +353,7 @@ class TiltPolicy:
                 break
             nxt = (nxt + direction) % n
         there = tip_over_tilt(self.geometry(nxt, direction).phi1)
-        return there < here - FLICK_GAP
+        return nxt == target or there < here - FLICK_GAP
 
     def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
         """Eq. 8 again, while the object tips over its pivot: the least tilt that still lifts it
@@ -540,7 +542,7 @@ class PalmExpert(TiltPolicy):
         last = not event.first and face == target
         margins = self.margins
         geometry = self.geometry(face, -1 if event.backward else 1)
-        if event.first and self.flicks(face, -1 if event.backward else 1):
+        if event.first and self.flicks(face, -1 if event.backward else 1, target):
             # Eq. 8 with the energy the palm's own turn gives the object: resting on the face
             # it turns with the palm at the rate limit, and when the palm stops the object
             # keeps turning about its pivot r1, with 1/2 (Ic + m d1^2) rate^2 if it kept it
