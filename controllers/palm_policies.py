@@ -343,7 +343,8 @@ class TiltPolicy:
         the object to stop there: the first tip then counts on the palm's own turn (eq. 8
         with its energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
         Elsewhere (a cube rolled on over several faces) the steeper tip's energy carries the
-        object over the next apexes.
+        object over the next apexes; and not where this face tips over only at the friction
+        bound (the cube at mu = 1.0: the flick tipped the 0.5 kg cube in 16 of 20 rolls).
         """
         n = self.n_faces
         here = tip_over_tilt(self.geometry(face, direction).phi1)
@@ -353,6 +354,9 @@ class TiltPolicy:
                 break
             nxt = (nxt + direction) % n
         there = tip_over_tilt(self.geometry(nxt, direction).phi1)
+        cap = allowed_tilt_range(self.mu, self.margins)[1]
+        if here >= cap - FLICK_GAP:
+            return False  # at the friction bound the kick slips more than it tips (mu = 1)
         return nxt == target or there < here - FLICK_GAP
 
     def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
