@@ -336,28 +336,8 @@ class TiltPolicy:
         return memory["theta"]
 
     def flicks(self, face: int, direction: int, target: int) -> bool:
-        """Whether tipping off ``face`` (rolling in ``direction``) calls for the flick.
-
-        When the next face the object can rest on is the target, or tips over at a smaller
-        tilt (by FLICK_GAP), a palm tipped to this face's tip-over cannot come down in time for
-        the object to stop there: the first tip then counts on the palm's own turn (eq. 8
-        with its energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
-        Elsewhere (a cube rolled on over several faces) the steeper tip's energy carries the
-        object over the next apexes; and not where this face tips over only at the friction
-        bound (the cube at mu = 1.0: the flick tipped the 0.5 kg cube in 16 of 20 rolls).
-        """
-        n = self.n_faces
-        here = tip_over_tilt(self.geometry(face, direction).phi1)
-        nxt = (face + direction) % n
-        for _ in range(n - 1):
-            if self.prism.is_stable(nxt):
-                break
-            nxt = (nxt + direction) % n
-        there = tip_over_tilt(self.geometry(nxt, direction).phi1)
-        cap = allowed_tilt_range(self.mu, self.margins)[1]
-        if here >= cap - FLICK_GAP:
-            return False  # at the friction bound the kick slips more than it tips (mu = 1)
-        return nxt == target or there < here - FLICK_GAP
+        """Whether tipping off ``face`` counts on the palm's own turn (PalmExpert's choice)."""
+        return False
 
     def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
         """Eq. 8 again, while the object tips over its pivot: the least tilt that still lifts it
@@ -533,6 +513,30 @@ class PalmExpert(TiltPolicy):
 
     def _episode_epsilon(self) -> OnlineEpsilon | None:
         return OnlineEpsilon(self.impact_epsilons) if self.online else None
+
+    def flicks(self, face: int, direction: int, target: int) -> bool:
+        """Whether tipping off ``face`` (rolling in ``direction``) calls for the flick.
+
+        When the next face the object can rest on is the target, or tips over at a smaller
+        tilt (by FLICK_GAP), a palm tipped to this face's tip-over cannot come down in time for
+        the object to stop there: the first tip then counts on the palm's own turn (eq. 8
+        with its energy) and starts down while the object tips (see :meth:`_tipping_tilt`).
+        Elsewhere (a cube rolled on over several faces) the steeper tip's energy carries the
+        object over the next apexes; and not where this face tips over only at the friction
+        bound (the cube at mu = 1.0: the flick tipped the 0.5 kg cube in 16 of 20 rolls).
+        """
+        n = self.n_faces
+        here = tip_over_tilt(self.geometry(face, direction).phi1)
+        nxt = (face + direction) % n
+        for _ in range(n - 1):
+            if self.prism.is_stable(nxt):
+                break
+            nxt = (nxt + direction) % n
+        there = tip_over_tilt(self.geometry(nxt, direction).phi1)
+        cap = allowed_tilt_range(self.mu, self.margins)[1]
+        if here >= cap - FLICK_GAP:
+            return False  # at the friction bound the kick slips more than it tips (mu = 1)
+        return nxt == target or there < here - FLICK_GAP
 
     def _cycle_tilt(
         self,

@@ -53,15 +53,9 @@ def test_the_expert_rolls_a_cube_two_faces_with_one_tilt_per_cycle() -> None:
     info = _episode(env, policy, seed=1)
     assert info["is_success"]
     tilts = [theta for _, _, theta in policy.episode_log()]
-    # First cycle: eq. 8 with the energy the palm's turn gives the cube (FLICK_SHARE of
-    # 1/2 (Ic + m d1^2) rate^2), below its 45 degree tip-over; last cycle: palm laid flat.
-    prism = policy.prism
-    d1 = prism.cycle_geometry(0).d1
-    pivot_inertia = env.unwrapped.prior.inertia_x + prism.mass * d1**2
-    flick = FLICK_SHARE * 0.5 * pivot_inertia * env.unwrapped.max_tilt_rate**2
-    expected = np.arcsin(1.0 - flick / (prism.mass * 9.81 * d1)) - np.pi / 4
-    assert tilts[0] == pytest.approx(expected, abs=1e-3)
-    assert np.pi / 4 - 0.2 < tilts[0] < np.pi / 4
+    # First cycle: just past the cube's 45 degree tip-over (its energy carries the cube over
+    # the next apex; no flick); last cycle: palm laid flat.
+    assert np.degrees(tilts[0]) == pytest.approx(45.0 + np.degrees(0.05), abs=1e-6)
     assert tilts[-1] == 0.0
     assert 0.0 < tilts[1] < tilts[0]
 
@@ -246,6 +240,23 @@ def test_the_expert_runs_on_any_prism_and_reachable_pair_without_raising(
     env.close()
 
 
+def test_a_one_face_roll_tips_the_cube_with_the_palms_own_turn() -> None:
+    # Eq. 8 with FLICK_SHARE of the energy 1/2 (Ic + m d1^2) rate^2 the palm's turn gives the
+    # cube: below its 45 degree tip-over, so that the palm is flatter when it lands.
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=1)
+    policy = PalmExpert(env)
+    info = _episode(env, policy, seed=1)
+    assert info["is_success"]
+    prism = policy.prism
+    d1 = prism.cycle_geometry(0).d1
+    pivot_inertia = env.unwrapped.prior.inertia_x + prism.mass * d1**2
+    flick = FLICK_SHARE * 0.5 * pivot_inertia * env.unwrapped.max_tilt_rate**2
+    expected = np.arcsin(1.0 - flick / (prism.mass * 9.81 * d1)) - np.pi / 4
+    first = policy.episode_log()[0]
+    assert first[1].first and first[2] == pytest.approx(expected, abs=1e-9)
+    assert np.pi / 4 - 0.2 < first[2] < np.pi / 4
+
+
 def test_a_target_behind_the_start_is_reached_rolling_toward_the_wrist() -> None:
     # The plan rolls backward when the forward roll does not fit: from the cube's face 1 to
     # face 0 forward is three faces (120 mm), backward one.
@@ -258,7 +269,7 @@ def test_a_target_behind_the_start_is_reached_rolling_toward_the_wrist() -> None
 
 
 def test_a_backward_cycle_is_the_forward_cycle_mirrored() -> None:
-    env = gym.make("PalmRoll-v0", prism="trapezoid")
+    env = gym.make("PalmRoll-v0", prism="trapezoid", initial_face=1, target_face=3)
     policy = PalmExpert(env, epsilon="impact")
     forward = policy.geometry(1, 1)
     backward = policy.geometry(1, -1)

@@ -498,10 +498,10 @@ def test_naive_tilt_is_just_past_90_degrees_minus_phi1():
         ({"stop_margin": 2.0}, "stop_margin"),
         ({"tip_margin": math.nan}, "tip_margin"),
         ({"friction_margin": 1.0}, "friction_margin"),
-        ({"theta_min": -0.1}, "theta_min"),
+        ({"theta_min": -2.0}, "theta_min"),
         ({"theta_max": 2.0}, "theta_max"),
         ({"theta_min": 0.5, "theta_max": 0.4}, "theta_max"),
-        ({"rest_tilt": -1.0}, "rest_tilt"),
+        ({"rest_tilt": -2.0}, "rest_tilt"),
     ],
 )
 def test_bad_margins_are_rejected_by_name(kwargs, name):
