@@ -9,6 +9,8 @@ block                  content                                               siz
 ``arm_qpos``           arm-mount joint positions, constants.ARM_JOINTS order 6
 ``palm_pos``           world position of the hand frame's origin             3
 ``palm_quat``          world orientation of the hand frame (w, x, y, z)      4
+``vision_velocity``    cycle mode only: (vision - the vision one env step    3k
+                       before) / dt, the corners' finite-difference velocity
 =====================  ====================================================  =====
 """
 
@@ -27,9 +29,14 @@ __all__ = ["ObservationLayout"]
 
 @dataclass(frozen=True)
 class ObservationLayout:
-    """Slices of the observation vector for ``vision_vertices`` = k tracked corners."""
+    """Slices of the observation vector for ``vision_vertices`` = k tracked corners.
+
+    ``vision_velocity``: the layout of cycle mode, which ends with the finite-difference
+    velocity of the vision block (m/s).
+    """
 
     vision_vertices: int
+    vision_velocity: bool = False
 
     @property
     def blocks(self) -> dict[str, slice]:
@@ -47,6 +54,8 @@ class ObservationLayout:
             ("palm_pos", 3),
             ("palm_quat", 4),
         )
+        if self.vision_velocity:
+            sizes += (("vision_velocity", 3 * self.vision_vertices),)
         out, start = {}, 0
         for name, size in sizes:
             out[name] = slice(start, start + size)
@@ -56,7 +65,7 @@ class ObservationLayout:
     @property
     def size(self) -> int:
         """Length of the observation vector."""
-        return self._slices["palm_quat"].stop
+        return list(self._slices.values())[-1].stop
 
     def vision(self, observation: NDArray[np.float64]) -> NDArray[np.float64]:
         """The (k, 3) corner positions of one observation vector."""

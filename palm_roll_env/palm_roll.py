@@ -210,6 +210,7 @@ class PalmRollEnv(RollEnv):
     """
 
     off_hand_distance: ClassVar[float] = 0.15
+    action_modes: ClassVar[tuple[str, ...]] = ("full", "tilt", "cycle")
 
     def _reset_task(self, variation: Variation) -> None:
         rng = self.np_random

@@ -15,6 +15,7 @@ import math
 import operator
 import struct
 from collections.abc import Callable, Mapping, Sequence
+from enum import Enum
 from typing import Any, ClassVar, NoReturn
 
 import gymnasium as gym
@@ -49,7 +50,12 @@ __all__ = [
     "AT_REST_ANGULAR_SPEED",
     "AT_REST_SPEED",
     "AT_REST_TIME",
+    "CYCLE_TILT_RANGE",
     "GOAL_TOLERANCE",
+    "RESET_OPTIONS",
+    "SHAPING_WEIGHT",
+    "CycleEnd",
+    "RewardType",
     "RollEnv",
     "prior_prism",
     "simulated_object",
@@ -75,6 +81,47 @@ GOAL_TOLERANCE = 0.35
 DISTANCE_WEIGHT = 0.002
 SUCCESS_BONUS = 10.0
 DROP_PENALTY = 10.0
+#: Weight of the potential Phi = -SHAPING_WEIGHT * delta / pi of the "dense" reward (its shaping
+#: term over a whole half-turn roll sums to about this).
+SHAPING_WEIGHT = 2.0
+#: Cycle mode: the palm tilts (rad) that the action's -1 and +1 command (0 to 60 deg, the
+#: paper's reach; see PalmRollEnv's Action Space).
+CYCLE_TILT_RANGE = (0.0, math.radians(60.0))
+#: Cycle mode: the centre of mass counts as past a pivot's vertical this far beyond it (m).
+CYCLE_APEX_MARGIN = 1e-4
+#: The keys ``reset(options=...)`` accepts.
+RESET_OPTIONS = ("initial_face", "target_face", "random_faces")
+
+
+class RewardType(str, Enum):
+    """The reward a RollEnv pays (``reward_type``; see PalmRollEnv's Rewards)."""
+
+    #: The distance term, the success bonus and the drop penalty (the default).
+    DEFAULT = "default"
+    #: The success bonus and the drop penalty only.
+    SPARSE = "sparse"
+    #: The sparse terms plus potential-based shaping on the remaining roll angle.
+    DENSE = "dense"
+
+
+class CycleEnd(str, Enum):
+    """Why a cycle-mode step ended (``info["cycle_end"]``)."""
+
+    #: The centre of mass passed the vertical through the next pivot (r1 of the base face):
+    #: the next contact cycle starts.
+    APEX = "apex"
+    #: It passed back over the base face's other end r0 (the object rolled toward the wrist).
+    APEX_BACKWARD = "apex_backward"
+    #: The palm reached the commanded tilt and the object then stayed at rest for AT_REST_TIME.
+    REST = "rest"
+    #: The episode ended: success, the object lost, or the simulation diverged.
+    TERMINATED = "terminated"
+    #: The cycle reached ``cycle_max_steps`` env steps.
+    CAP = "cap"
+    #: The episode reached ``cycle_step_limit`` env steps (truncated).
+    TIME_LIMIT = "time_limit"
+
+
 #: MuJoCo warnings that mean the simulation diverged or was reset by MuJoCo itself.
 _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -207,6 +254,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         roll_direction: str | RollDirection | None = None,
         camera_name: str | None = None,
         camera_id: int | None = None,
+        reward_type: str = "default",
+        reward_gamma: float = 0.99,
+        random_faces: bool = False,
+        cycle_max_steps: int = 300,
+        cycle_step_limit: int = 500,
     ) -> None:
         EzPickle.__init__(
             self,
@@ -236,19 +288,33 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             roll_direction=roll_direction,
             camera_name=camera_name,
             camera_id=camera_id,
+            reward_type=reward_type,
+            reward_gamma=reward_gamma,
+            random_faces=random_faces,
+            cycle_max_steps=cycle_max_steps,
+            cycle_step_limit=cycle_step_limit,
         )
         self._base_prism = simulated_object(prism, mass, friction, com_offset)
-        base = self._base_prism
-        n = self._base_prism.n_faces
-        for name, face in (("initial_face", initial_face), ("target_face", target_face)):
-            if isinstance(face, bool) or not isinstance(face, (int, np.integer)):
-                raise ValueError(f"{name}={face!r} is not allowed; give a face index in 0..{n - 1}")
-            if not 0 <= face < n:
-                raise ValueError(
-                    f"{name}={face!r} is out of range; {base.name} has faces 0..{n - 1}"
-                )
-        self.initial_face = int(initial_face)
-        self.target_face = int(target_face)
+        #: The faces of the current episode (the constructor's unless reset's options or
+        #: random_faces chose others).
+        self.initial_face, self.target_face = self._check_face_pair(initial_face, target_face)
+        #: The constructor's pair, used by a reset that does not choose one.
+        self._default_faces = (self.initial_face, self.target_face)
+        if not isinstance(random_faces, (bool, np.bool_)):
+            raise ValueError(f"random_faces={random_faces!r} is not allowed; give True or False")
+        self.random_faces = bool(random_faces)
+        try:
+            self.reward_type = RewardType(reward_type)
+        except ValueError:
+            raise ValueError(
+                f"reward_type={reward_type!r} is not allowed; choose one of "
+                f"{[t.value for t in RewardType]}"
+            ) from None
+        self.reward_gamma = _finite("reward_gamma", reward_gamma)
+        if self.reward_gamma > 1.0:
+            raise ValueError(f"reward_gamma={reward_gamma!r} is not allowed; give one in [0, 1]")
+        self.cycle_max_steps = _positive_int("cycle_max_steps", cycle_max_steps)
+        self.cycle_step_limit = _positive_int("cycle_step_limit", cycle_step_limit)
         self.frame_skip = _positive_int("frame_skip", frame_skip)
         self._vision_noise_std = _finite("vision_noise_std", vision_noise_std)
         self.vision_vertices = _positive_int("vision_vertices", vision_vertices, minimum=3)
@@ -337,8 +403,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
         n_act = len(self.sim.actuator_ids) if action_mode == "full" else 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
-        #: Where each block sits in the observation vector.
-        self.observation_layout = ObservationLayout(self.vision_vertices)
+        self._cycle = action_mode == "cycle"
+        #: Where each block sits in the observation vector (cycle mode adds the vision's
+        #: finite-difference velocity).
+        self.observation_layout = ObservationLayout(
+            self.vision_vertices, vision_velocity=self._cycle
+        )
         n_obs = self.observation_layout.size
         self.observation_space = spaces.Dict(
             {
@@ -353,6 +423,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._rest_steps = 0
         self._steps = 0
         self._warnings_seen = 0
+        #: Cycle mode: the face whose cycle comes next (the env's own count, from the true
+        #: state) and the vision frame before the last one.
+        self._cycle_face = self.initial_face
+        self._previous_vision: NDArray[np.float64] | None = None
         self._prepare_step_path()
 
     def _prepare_step_path(self) -> None:
@@ -416,7 +490,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._plain_reward = (
             cls.compute_reward is RollEnv.compute_reward
             and cls.reward_terms is RollEnv.reward_terms
+            and self.reward_type is RewardType.DEFAULT
         )
+        self._vision_slice = self.observation_layout.blocks["vision"]
 
     # --- arguments -------------------------------------------------------------------------
     @staticmethod
@@ -488,6 +564,82 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             raise UnreachableRollError(plan)
         return plan if self.plans_roll else None
 
+    def _check_face_pair(self, initial_face: Any, target_face: Any) -> tuple[int, int]:
+        """The (initial, target) face pair as ints, after every check an episode's pair must
+        pass (the constructor's, ``reset(options=...)``'s and each ``random_faces`` draw).
+
+        Raises:
+            ValueError: a face is not an integer index of the prism's faces.
+        """
+        base = self._base_prism
+        n = base.n_faces
+        for name, face in (("initial_face", initial_face), ("target_face", target_face)):
+            if isinstance(face, bool) or not isinstance(face, (int, np.integer)):
+                raise ValueError(f"{name}={face!r} is not allowed; give a face index in 0..{n - 1}")
+            if not 0 <= face < n:
+                raise ValueError(
+                    f"{name}={face!r} is out of range; {base.name} has faces 0..{n - 1}"
+                )
+        return int(initial_face), int(target_face)
+
+    def _random_face_pair(self) -> tuple[int, int]:
+        """A pair drawn uniformly (``self.np_random``) from the pairs of two different faces
+        the prism can rest on (``PrismSpec.is_stable``) that pass :meth:`_check_face_pair`."""
+        base = self._base_prism
+        pairs = getattr(self, "_random_pairs", None)
+        if pairs is None:
+            stable = [f for f in range(base.n_faces) if base.is_stable(f)]
+            pairs = []
+            for i in stable:
+                for t in stable:
+                    if i == t:
+                        continue
+                    try:
+                        pairs.append(self._check_face_pair(i, t))
+                        self._plan_roll(i, t)  # the plan may rule the pair out
+                    except ValueError:
+                        if pairs and pairs[-1] == (i, t):
+                            pairs.pop()
+            self._random_pairs = pairs
+        if not pairs:
+            raise ValueError(f"{base.name} has no pair of faces to roll between")
+        return pairs[int(self.np_random.integers(len(pairs)))]
+
+    def _set_faces(self, initial_face: int, target_face: int) -> None:
+        """Make (initial_face, target_face) the episode's pair, with the goal and the roll
+        plan it implies (:meth:`_plan_roll` raises for a pair the task refuses)."""
+        if (initial_face, target_face) != (self.initial_face, self.target_face):
+            self.roll_plan = self._plan_roll(initial_face, target_face)
+        self.initial_face, self.target_face = initial_face, target_face
+        self._target_angle = self._base_prism.resting_orientation(target_face)
+        self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
+        self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
+
+    def _faces_of_options(self, options: Mapping[str, Any] | None) -> tuple[int, int]:
+        """The episode's face pair by the reset's ``options`` (see the Starting State)."""
+        options = {} if options is None else options
+        if not isinstance(options, Mapping):
+            raise ValueError(f"options={options!r} is not allowed; give a dict or None")
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(
+                f"reset options {unknown} are unknown; allowed: {', '.join(RESET_OPTIONS)}"
+            )
+        random_faces = options.get("random_faces", self.random_faces)
+        if not isinstance(random_faces, (bool, np.bool_)):
+            raise ValueError(f"random_faces={random_faces!r} is not allowed; give True or False")
+        chosen = "initial_face" in options or "target_face" in options
+        if random_faces and chosen:
+            raise ValueError(
+                "reset options: give initial_face/target_face or random_faces=True, not both"
+            )
+        if random_faces:
+            return self._random_face_pair()
+        initial, target = self._default_faces
+        return self._check_face_pair(
+            options.get("initial_face", initial), options.get("target_face", target)
+        )
+
     # --- public attributes -----------------------------------------------------------------
     @property
     def faces(self) -> tuple[Any, ...]:
@@ -514,9 +666,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         """The action that commands the palm tilt ``theta`` (rad, clipped to the tilt range).
 
         In ``"tilt"`` mode it is the one-number action; in ``"full"`` mode every other actuator
-        holds the episode's starting pose. It needs a reset first in ``"full"`` mode.
+        holds the episode's starting pose (it needs a reset first there); in ``"cycle"`` mode it
+        is the cycle's action (``theta`` clipped to :data:`CYCLE_TILT_RANGE`).
         """
         i = _TILT
+        if self._cycle:
+            lo, hi = CYCLE_TILT_RANGE
+            a_cycle = min(max(2.0 * (float(theta) - lo) / (hi - lo) - 1.0, -1.0), 1.0)
+            return np.array([a_cycle], dtype=np.float32)
         a_tilt = np.clip((theta - self._ctrl_mid[i]) / self._ctrl_half[i], -1.0, 1.0)
         if self.action_mode == "tilt":
             return np.array([a_tilt], dtype=np.float32)
@@ -565,6 +722,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
         super().reset(seed=seed)
         variation = sample_variation(self.randomization, self.np_random)
+        self._set_faces(*self._faces_of_options(options))
         self._apply_variation(variation)
         # mj_setConst works in data (it overwrites qpos): run it before placing anything.
         mujoco.mj_setConst(self.sim.model, self.sim.data)
@@ -579,9 +737,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if self._perturber is not None:
             self._perturber.reset()  # reset_palm_up cleared xfrc_applied
         self._perturbation_force = np.zeros(3)
+        self._cycle_face = self.initial_face
         obs = self._get_obs()
         self._last_obs = obs
         info = self._get_info(obs, unstable=False, dropped=False)
+        if self._cycle:
+            # At rest: the frame "before" the first one is the first one (zero velocity).
+            self._previous_vision = obs["observation"][self._vision_slice].copy()
+            obs = self._cycle_obs(obs, self._previous_vision)
+            info["cycle_face"] = self._cycle_face
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -591,6 +755,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
         if self._last_obs is None:
             raise RuntimeError("call reset() before step()")
+        if self._cycle:
+            return self._cycle_step(action)
         shape = self._action_shape
         if type(action) is np.ndarray and action.shape == shape:
             a = action  # _apply_action reads it and never writes to it
@@ -598,6 +764,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             a = np.asarray(action, dtype=np.float64).reshape(-1)
             if a.shape != shape:
                 raise ValueError(f"action has shape {a.shape}; this environment takes {shape}")
+        obs, reward, terminated, info = self._physics_step(a)
+        return obs, reward, terminated, False, info
+
+    def _physics_step(
+        self, a: NDArray[np.floating[Any]]
+    ) -> tuple[dict[str, NDArray[np.float64]], float, bool, dict[str, Any]]:
+        """One env step of a checked action ``a``: obs, reward, terminated, info."""
+        previous = self._last_obs
         self._apply_action(a)
         sim = self.sim
         if self._perturber is not None:
@@ -615,7 +789,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 obs = self._get_obs()
                 self._last_obs = obs
             dropped = not unstable and self._task_failure()
-            info = self._get_info(obs, unstable=unstable, dropped=dropped)
+            info = self._get_info(
+                obs, unstable=unstable, dropped=dropped, previous=previous["achieved_goal"]
+            )
         finally:
             sim.end_readout()
         if self._plain_reward:
@@ -624,7 +800,113 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
             self.render()
-        return obs, reward, bool(unstable or dropped or info["is_success"]), False, info
+        return obs, reward, bool(unstable or dropped or info["is_success"]), info
+
+    # --- cycle mode ------------------------------------------------------------------------
+    def cycle_tilt(self, action: NDArray[np.floating[Any]] | Sequence[float]) -> float:
+        """The palm tilt (rad) a cycle-mode action commands: -1 .. 1 onto CYCLE_TILT_RANGE
+        linearly (clipped; NaN is refused)."""
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (1,):
+            raise ValueError(f"action has shape {a.shape}; this environment takes (1,)")
+        x = float(a[0])
+        if x != x:
+            raise ValueError("action is NaN; give a number in [-1, 1]")
+        x = min(max(x, -1.0), 1.0)
+        lo, hi = CYCLE_TILT_RANGE
+        return lo + 0.5 * (x + 1.0) * (hi - lo)
+
+    def _cycle_obs(
+        self, obs: dict[str, NDArray[np.float64]], previous_vision: NDArray[np.float64]
+    ) -> dict[str, NDArray[np.float64]]:
+        """The cycle-mode observation: ``obs`` with the vision's finite-difference velocity
+        ``(vision - previous_vision) / dt`` appended."""
+        vision = obs["observation"][self._vision_slice]
+        return {
+            "observation": np.concatenate(
+                (obs["observation"], (vision - previous_vision) / self.dt)
+            ),
+            "achieved_goal": obs["achieved_goal"].copy(),
+            "desired_goal": obs["desired_goal"].copy(),
+        }
+
+    def _past_pivot(self, face: int, forward: bool) -> bool:
+        """Whether the true centre of mass is past the vertical through ``face``'s pivot:
+        ``r1`` along the horizontal of hand +z (``forward``), or ``r0`` the other way, by
+        :data:`CYCLE_APEX_MARGIN`."""
+        sim = self.sim
+        palm, _, obj, pos = sim._frame_floats()
+        f = self._prism.faces[face]
+        y, z = (f.r1 if forward else f.r0).tolist()
+        com = sim._object_com.tolist()
+        d0 = com[0] - (pos[0] + obj[1] * y + obj[2] * z)
+        d1 = com[1] - (pos[1] + obj[4] * y + obj[5] * z)
+        z0, z1 = palm[2], palm[5]
+        norm = math.hypot(z0, z1)
+        if norm < 1e-9:
+            return False
+        ahead = (d0 * z0 + d1 * z1) / norm
+        return ahead > CYCLE_APEX_MARGIN if forward else ahead < -CYCLE_APEX_MARGIN
+
+    def _cycle_step(
+        self, action: NDArray[np.floating[Any]]
+    ) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
+        """One contact cycle: hold the commanded tilt (rate-limited) until the cycle ends."""
+        theta = self.cycle_tilt(action)
+        assert self._last_obs is not None and self._previous_vision is not None
+        start = self._last_obs["achieved_goal"].copy()
+        x = (theta - self._tilt_mid) / self._tilt_half
+        inner = np.array([min(max(x, -1.0), 1.0)])
+        goal = self._tilt_mid + float(inner[0]) * self._tilt_half
+        n = self._prism.n_faces
+        face = self._cycle_face
+        steps = settled = 0
+        previous_vision = self._previous_vision
+        while True:
+            previous_vision = self._last_obs["observation"][self._vision_slice].copy()
+            obs, _, terminated, info = self._physics_step(inner)
+            steps += 1
+            v = info["object_velocity"]
+            speed = math.sqrt(float(v[0] ** 2 + v[1] ** 2 + v[2] ** 2))
+            spin = math.sqrt(float(v[3] ** 2 + v[4] ** 2 + v[5] ** 2))
+            resting = speed < AT_REST_SPEED and spin < AT_REST_ANGULAR_SPEED and info["on_hand"]
+            reached = abs(self._tilt_target - goal) < 1e-9
+            settled = settled + 1 if (resting and reached) else 0
+            end: CycleEnd | None = None
+            if terminated:
+                end = CycleEnd.TERMINATED
+            elif self._past_pivot(face, forward=True):
+                face, end = (face + 1) % n, CycleEnd.APEX
+            elif self._past_pivot(face, forward=False):
+                face, end = (face - 1) % n, CycleEnd.APEX_BACKWARD
+            elif settled * self.dt >= AT_REST_TIME:
+                face, end = int(info["resting_face"]), CycleEnd.REST
+            elif steps >= self.cycle_max_steps:
+                end = CycleEnd.CAP
+            if self._steps >= self.cycle_step_limit and end is None:
+                end = CycleEnd.TIME_LIMIT
+            if end is not None:
+                break
+        self._cycle_face = face
+        self._previous_vision = previous_vision
+        truncated = end is CycleEnd.TIME_LIMIT or (
+            not terminated and self._steps >= self.cycle_step_limit
+        )
+        # The reward of the transition: the reward terms at its end, shaped (reward "dense")
+        # from the achieved goal at its start.
+        if self.reward_type is RewardType.DENSE:
+            info["previous_achieved_goal"] = start
+        info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        info.update(
+            cycle_end=end.value,
+            cycle_face=face,
+            cycle_tilt=theta,
+            cycle_env_steps=steps,
+            cycle_physics_steps=steps * self.frame_skip,
+            episode_env_steps=self._steps,
+        )
+        return self._cycle_obs(obs, previous_vision), reward, terminated, truncated, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
         """Write the controls of action ``a`` (clipped to [-1, 1]); ``a`` is kept.
@@ -760,7 +1042,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         of the terms of :meth:`reward_terms`.
         """
         terms = self.reward_terms(achieved_goal, desired_goal, info)
-        return terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
+        total = terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
+        if "reward_shaping" in terms:
+            total = total + terms["reward_shaping"]
+        return total
 
     def reward_terms(
         self,
@@ -771,6 +1056,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         """The reward's terms (see the class docstring); scalars for a single goal."""
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
+        kind = self.reward_type
+        if kind is not RewardType.DEFAULT:
+            return self._learner_reward_terms(achieved, desired, info)
         if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
             return _one_goal_reward_terms(
                 achieved.tolist(),
@@ -801,9 +1089,66 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             return {key: float(value) for key, value in terms.items()}
         return terms
 
+    def potential(
+        self, achieved_goal: NDArray[np.float64], desired_goal: NDArray[np.float64]
+    ) -> NDArray[np.float64] | float:
+        """Phi = -SHAPING_WEIGHT * delta / pi, delta the angle (rad, in [0, pi]) between the
+        goals: the remaining roll angle of the "dense" reward (single goals or batches)."""
+        achieved = np.asarray(achieved_goal, dtype=np.float64)
+        desired = np.asarray(desired_goal, dtype=np.float64)
+        cos = np.sum(achieved * desired, axis=-1)
+        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
+        phi = -SHAPING_WEIGHT * np.abs(np.arctan2(sin, cos)) / math.pi
+        return float(phi) if np.ndim(phi) == 0 else phi
+
+    def _learner_reward_terms(
+        self,
+        achieved: NDArray[np.float64],
+        desired: NDArray[np.float64],
+        info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
+    ) -> dict[str, Any]:
+        """The terms of the "sparse" and "dense" rewards (see the class docstring)."""
+        infos = [info] if isinstance(info, Mapping) else list(info)
+        dropped = np.array([bool(i.get("dropped", False)) for i in infos])
+        at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
+        cos = np.sum(achieved * desired, axis=-1)
+        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
+        near = np.abs(np.arctan2(sin, cos)) < GOAL_TOLERANCE
+        single = achieved.ndim == 1 and isinstance(info, Mapping)
+        if single:
+            dropped, at_rest = dropped[0], at_rest[0]
+        terms: dict[str, Any] = {
+            "reward_distance": np.zeros_like(cos) if not single else 0.0,
+            "reward_success": SUCCESS_BONUS * (near & at_rest & ~dropped),
+            "reward_drop": -DROP_PENALTY * dropped,
+        }
+        if self.reward_type is RewardType.DENSE:
+            previous = np.array(
+                [i.get("previous_achieved_goal", (math.nan, math.nan)) for i in infos],
+                dtype=np.float64,
+            )
+            if single:
+                previous = previous[0]
+            if np.isnan(previous).any():
+                raise ValueError(
+                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
+                    "carries it)"
+                )
+            terms["reward_shaping"] = self.reward_gamma * self.potential(
+                achieved, desired
+            ) - self.potential(previous, desired)
+        if single:
+            return {key: float(value) for key, value in terms.items()}
+        return terms
+
     # --- info: the true state, for evaluation ----------------------------------------------
     def _get_info(
-        self, obs: dict[str, NDArray[np.float64]], *, unstable: bool, dropped: bool
+        self,
+        obs: dict[str, NDArray[np.float64]],
+        *,
+        unstable: bool,
+        dropped: bool,
+        previous: NDArray[np.float64] | None = None,
     ) -> dict[str, Any]:
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
@@ -856,6 +1201,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             achieved = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
             info.update(_one_goal_reward_terms(achieved, self._desired, at_rest, dropped))
         else:
+            if self.reward_type is RewardType.DENSE:
+                # The achieved goal of the step before (of this one at reset: no progress).
+                info["previous_achieved_goal"] = (
+                    obs["achieved_goal"].copy() if previous is None else previous.copy()
+                )
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
 
@@ -990,6 +1340,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 "warnings_seen": self._warnings_seen,
                 "perturbation": (None if self._perturber is None else self._perturber.get_state()),
                 "perturbation_force": self._perturbation_force.copy(),
+                "faces": (self.initial_face, self.target_face),
+                "cycle_face": self._cycle_face,
+                "previous_vision": (
+                    None if self._previous_vision is None else self._previous_vision.copy()
+                ),
             }
         return state
 
@@ -1023,3 +1378,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if self._perturber is not None and episode.get("perturbation") is not None:
             self._perturber.set_state(episode["perturbation"])
         self._perturbation_force = np.array(episode.get("perturbation_force", np.zeros(3)))
+        self._set_faces(*episode.get("faces", self._default_faces))
+        self._cycle_face = episode.get("cycle_face", self.initial_face)
+        self._previous_vision = episode.get("previous_vision")
