@@ -16,6 +16,17 @@ Why these numbers:
   [64, 64] MLP of SB3's MuJoCo defaults; a 1-D tilt action needs no more.
 - SAC: SB3's defaults, but a 200 k buffer (the 1 M default does not fit in the step budget
   anyway) and ``learning_starts`` of two episodes.
+- Tilt-mode PPO explores with gSDE (``use_sde=True``, noise resampled every 16 steps): a
+  state-dependent exploration noise held over many steps moves the palm by more than the
+  few degrees of a per-step Gaussian random walk on a rate-limited tilt (issue 18).
+- Cycle mode (``action_mode="cycle"``, :data:`CYCLE_CONFIGS`): one transition per contact
+  cycle, a handful per episode, so short rollouts (2 envs x 128 cycles), ``gamma`` 0.99 (the
+  success is at most a few transitions away; the env's ``reward_gamma`` for the dense reward is
+  the same 0.99) and a wider initial policy noise is not needed (the action is the whole tilt
+  range). SAC trains one gradient step per cycle after 256 random cycles.
+- ``bc`` fits the SB3 PPO policy (a [64, 64] MLP) to the recorded (observation, action) pairs by
+  maximising the log-likelihood of the expert's actions with Adam; ``steps`` are gradient steps
+  on batches of ``batch_size``.
 - GraspRoll-v0 has only the 26-D ``"full"`` action and 2000-step episodes; the configs are
   given so that ``train`` runs on it, but no GraspRoll baseline is shipped.
 """
@@ -26,10 +37,11 @@ import copy
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["ALGOS", "RL_CONFIGS", "RLConfig", "get_config"]
+__all__ = ["ALGOS", "CYCLE_CONFIGS", "RL_CONFIGS", "RLConfig", "get_config"]
 
-#: The algorithms :mod:`benchmarks.train` knows (stable-baselines3 class names, lower case).
-ALGOS: tuple[str, ...] = ("ppo", "sac")
+#: The algorithms :mod:`benchmarks.train` knows: stable-baselines3's PPO and SAC, and behaviour
+#: cloning (``bc``: an SB3 PPO policy fitted to expert demonstrations by supervised learning).
+ALGOS: tuple[str, ...] = ("ppo", "sac", "bc")
 
 
 @dataclass(frozen=True)
@@ -69,6 +81,8 @@ _PPO_PALM = RLConfig(
         "ent_coef": 0.0,
         "vf_coef": 0.5,
         "max_grad_norm": 0.5,
+        "use_sde": True,
+        "sde_sample_freq": 16,
         "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}},
     },
 )
@@ -102,12 +116,62 @@ _SAC_GRASP = RLConfig(
     hyperparameters={**_SAC_PALM.hyperparameters, "learning_starts": 4_000},
 )
 
+_PPO_CYCLE = RLConfig(
+    policy="MultiInputPolicy",
+    n_envs=2,
+    hyperparameters={
+        "learning_rate": 3e-4,
+        "n_steps": 128,
+        "batch_size": 64,
+        "n_epochs": 10,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 0.0,
+        "vf_coef": 0.5,
+        "max_grad_norm": 0.5,
+        "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}},
+    },
+)
+
+_SAC_CYCLE = RLConfig(
+    policy="MultiInputPolicy",
+    n_envs=2,
+    hyperparameters={
+        "learning_rate": 3e-4,
+        "buffer_size": 50_000,
+        "learning_starts": 256,
+        "batch_size": 128,
+        "tau": 0.005,
+        "gamma": 0.99,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "ent_coef": "auto",
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+)
+
+_BC = RLConfig(
+    policy="MultiInputPolicy",
+    n_envs=1,
+    hyperparameters={
+        "learning_rate": 1e-3,
+        "batch_size": 64,
+        "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}},
+    },
+)
+
+#: algo -> config in cycle mode (PalmRoll-v0, ``action_mode="cycle"``).
+CYCLE_CONFIGS: dict[str, RLConfig] = {"ppo": _PPO_CYCLE, "sac": _SAC_CYCLE, "bc": _BC}
+
 #: (algo, env_id) -> config.
 RL_CONFIGS: dict[tuple[str, str], RLConfig] = {
     ("ppo", "PalmRoll-v0"): _PPO_PALM,
     ("sac", "PalmRoll-v0"): _SAC_PALM,
     ("ppo", "GraspRoll-v0"): _PPO_GRASP,
     ("sac", "GraspRoll-v0"): _SAC_GRASP,
+    ("bc", "PalmRoll-v0"): _BC,
+    ("bc", "GraspRoll-v0"): _BC,
 }
 
 
@@ -116,8 +180,9 @@ def _bare_id(env_id: str) -> str:
     return env_id.split(":", 1)[-1]
 
 
-def get_config(algo: str, env_id: str) -> RLConfig:
-    """The config of ``algo`` on ``env_id`` (a deep copy: change it freely).
+def get_config(algo: str, env_id: str, action_mode: str | None = None) -> RLConfig:
+    """The config of ``algo`` on ``env_id`` (a deep copy: change it freely); with
+    ``action_mode="cycle"`` the one of :data:`CYCLE_CONFIGS`.
 
     Raises:
         ValueError: for an unknown algorithm or an environment without a config.
@@ -125,6 +190,8 @@ def get_config(algo: str, env_id: str) -> RLConfig:
     algo = algo.lower()
     if algo not in ALGOS:
         raise ValueError(f"algorithm {algo!r} is unknown; choose from {', '.join(ALGOS)}")
+    if action_mode == "cycle":
+        return copy.deepcopy(CYCLE_CONFIGS[algo])
     key = (algo, _bare_id(env_id))
     if key not in RL_CONFIGS:
         known = sorted({e for _, e in RL_CONFIGS})
