@@ -1,24 +1,28 @@
-"""The shipped RL baselines as controllers of the evaluation grid: ``"ppo"`` and ``"sac"``.
+"""The shipped baselines as controllers of the evaluation grid: ``"ppo"``, ``"sac"``, ``"bc"``.
 
 Importing this module registers them in :data:`benchmarks.grid.CONTROLLERS`; each loads
 ``benchmarks/models/<algo>_palmroll.zip`` (made by :mod:`benchmarks.train`; the command, seed,
-budget and training curve sit next to it as ``<algo>_palmroll.json`` / ``_curve.csv`` /
-``_curve.png``). The controllers' check raises
+budget and learning curves sit next to it as ``<algo>_palmroll.json`` / ``_curve.csv`` /
+``_eval.csv`` / ``_curve.png``). ``bc`` is behaviour cloning of the cycle-mode expert: an SB3
+PPO policy fitted to demonstrations, loaded with ``PPO.load``. The controllers' check raises
 :class:`~benchmarks.grid.ControllerUnavailableError` when the model file or stable-baselines3
 is missing, so ``evaluate`` reports them as unavailable instead of failing mid-grid.
+
+Each model acts in the action mode it was trained in: the ``action_mode`` of the env keywords
+in its ``.json`` (``"cycle"`` for the shipped ones: one tilt per contact cycle), which the grid
+lays over every cell's keywords (:attr:`benchmarks.grid.ControllerSpec.env_kwargs`). They act
+in any PalmRoll-v0 configuration with those spaces (another prism, mass, friction, noise), and
+refuse an environment whose spaces differ.
 
 Any other model file becomes a controller with :func:`register_model`::
 
     register_model("ppo-mine", "runs/ppo_palmroll.zip")
-
-The models were trained in ``action_mode="tilt"`` on the default observation (3 tracked
-corners); they act in any PalmRoll-v0 configuration with those spaces (another prism, mass,
-friction, noise), and refuse an environment whose spaces differ.
 """
 
 from __future__ import annotations
 
 import functools
+import json
 import os
 import zipfile
 from pathlib import Path
@@ -31,8 +35,10 @@ from benchmarks.grid import ControllerUnavailableError, Policy, register_control
 
 __all__ = [
     "BASELINES",
+    "INTERFACE_KWARGS",
     "MODELS_DIR",
     "SB3Policy",
+    "interface_kwargs",
     "load_model",
     "model_path",
     "register_baselines",
@@ -41,15 +47,18 @@ __all__ = [
 
 #: The folder of the shipped models.
 MODELS_DIR = Path(__file__).resolve().parent / "models"
-#: controller name -> (algorithm, file name in :data:`MODELS_DIR`).
+#: controller name -> (SB3 algorithm that loads it, file name in :data:`MODELS_DIR`).
 BASELINES: dict[str, tuple[str, str]] = {
     "ppo": ("ppo", "ppo_palmroll.zip"),
     "sac": ("sac", "sac_palmroll.zip"),
+    "bc": ("ppo", "bc_palmroll.zip"),
 }
+#: The env keywords that shape a model's spaces, taken from its metadata file.
+INTERFACE_KWARGS = ("action_mode", "vision_vertices")
 
 
 def model_path(name: str, models_dir: str | os.PathLike[str] | None = None) -> Path:
-    """The file of shipped baseline ``name`` (``"ppo"`` or ``"sac"``)."""
+    """The file of shipped baseline ``name`` (``"ppo"``, ``"sac"`` or ``"bc"``)."""
     try:
         _, filename = BASELINES[name]
     except KeyError:
@@ -99,7 +108,7 @@ class SB3Policy:
         if env.action_space != model.action_space:
             raise ValueError(
                 f"the model was trained on actions {model.action_space}, "
-                f"this environment takes {env.action_space} (use action_mode='tilt')"
+                f"this environment takes {env.action_space} (use the model's action_mode)"
             )
         self.model = model
 
@@ -133,6 +142,19 @@ def _check(algo: str, path: Path) -> None:
         )
 
 
+def interface_kwargs(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The env keywords of :data:`INTERFACE_KWARGS` a model was trained with, from the
+    ``.json`` beside it (``{}``: none, or no metadata file: the default tilt mode)."""
+    meta = Path(path).with_suffix(".json")
+    if not meta.is_file():
+        return {}
+    try:
+        kwargs = json.loads(meta.read_text(encoding="utf-8")).get("env_kwargs", {})
+    except (OSError, ValueError):
+        return {}
+    return {k: kwargs[k] for k in INTERFACE_KWARGS if k in kwargs}
+
+
 def register_model(
     name: str,
     path: str | os.PathLike[str],
@@ -140,18 +162,24 @@ def register_model(
     description: str = "",
     *,
     replace: bool = False,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> None:
     """Register the SB3 model file ``path`` as controller ``name``.
 
     Args:
         name: The controller name.
         path: The ``.zip`` written by ``model.save`` (:func:`benchmarks.train.train`).
-        algo: ``"ppo"`` or ``"sac"``; None takes it from the file name's first word.
+        algo: ``"ppo"`` or ``"sac"`` (the class that loads it); None takes it from the file
+            name's first word (``bc`` files load as PPO).
         description: For ``--help``; a default names the file.
         replace: Replace an existing registration of ``name``.
+        env_kwargs: The env keywords the model needs (``{"action_mode": "cycle"}``); None
+            reads them from the ``.json`` beside the model (:func:`interface_kwargs`).
     """
     file = Path(path).resolve()
     kind = (algo or file.stem.split("_", 1)[0]).lower()
+    kind = "ppo" if kind == "bc" else kind
+    needs = interface_kwargs(file) if env_kwargs is None else dict(env_kwargs)
 
     def factory(env: gym.Env[Any, Any]) -> Policy:
         _check(kind, file)
@@ -163,18 +191,22 @@ def register_model(
         description or f"{kind.upper()} (stable-baselines3) from {file.name}",
         functools.partial(_check, kind, file),
         replace=replace,
+        env_kwargs=needs,
     )
 
 
 def register_baselines(models_dir: str | os.PathLike[str] | None = None) -> None:
-    """(Re-)register the shipped ``"ppo"`` and ``"sac"`` controllers from ``models_dir``."""
+    """(Re-)register the shipped ``"ppo"``, ``"sac"`` and ``"bc"`` controllers from
+    ``models_dir``."""
     for name, (algo, _) in BASELINES.items():
         path = model_path(name, models_dir)
+        mode = interface_kwargs(path).get("action_mode", "tilt")
+        what = "behaviour cloning" if name == "bc" else "baseline"
         register_model(
             name,
             path,
             algo,
-            f"{algo.upper()} baseline (stable-baselines3, tilt action) from {path.name}",
+            f"{name.upper()} {what} (stable-baselines3, {mode} action) from {path.name}",
             replace=True,
         )
 

@@ -70,7 +70,13 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import Cell, Grid, make_controller, prepare_controllers
+from benchmarks.grid import (
+    Cell,
+    Grid,
+    controller_env_kwargs,
+    make_controller,
+    prepare_controllers,
+)
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
@@ -197,8 +203,10 @@ def skip_summary(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def make_env(cell: Cell) -> gym.Env[Any, Any]:
-    """``gymnasium.make`` of the cell's environment."""
-    return gym.make(cell.env_id, max_episode_steps=cell.max_episode_steps, **cell.kwargs)
+    """``gymnasium.make`` of the cell's environment, with the keywords its controller needs
+    (:func:`benchmarks.grid.controller_env_kwargs`: cycle mode, say) laid over the cell's."""
+    kwargs = {**cell.kwargs, **controller_env_kwargs(cell.controller)}
+    return gym.make(cell.env_id, max_episode_steps=cell.max_episode_steps, **kwargs)
 
 
 def _plain(value: Any) -> Any:

@@ -56,6 +56,7 @@ __all__ = [
     "calibrated_epsilon",
     "check_controller",
     "comparison_grid",
+    "controller_env_kwargs",
     "controller_names",
     "generalization_grid",
     "make_controller",
@@ -104,12 +105,16 @@ class ControllerSpec:
         prepare: ``prepare(cell)`` does, in this process, the work the controller caches per
             process for ``cell`` (a calibration, say), so that evaluation workers forked
             afterwards inherit it instead of each doing it again; None when there is none.
+        env_kwargs: ``gymnasium.make`` keywords the controller's environment needs, as
+            ``(name, value)`` pairs, laid over every cell's (``(("action_mode", "cycle"),)``
+            for a controller that acts through cycle actions).
     """
 
     factory: PolicyFactory
     description: str
     check: Callable[[], None] | None = None
     prepare: Callable[[Cell], None] | None = None
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
 
 
 def _calibration_function() -> Callable[[PrismSpec], Any]:
@@ -195,6 +200,13 @@ def _naive(env: gym.Env[Any, Any]) -> Policy:
     return NaiveTilt(env)
 
 
+def _cycle_expert(env: gym.Env[Any, Any]) -> Policy:
+    from controllers.cycle_expert import CycleExpert
+
+    value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
+    return CycleExpert(env, epsilon="calibrated", epsilon_value=value)
+
+
 def _check_calibration() -> None:
     _calibration_function()
 
@@ -215,6 +227,13 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     ),
     "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
     "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
+    "expert-cycle": ControllerSpec(
+        _cycle_expert,
+        "CycleExpert: the paper's rule through cycle actions (action_mode='cycle')",
+        _check_calibration,
+        _prepare_calibrated,
+        (("action_mode", "cycle"),),
+    ),
     # The full expert rolls with PalmExpert's online epsilon (its default).
     "expert-grasp": ControllerSpec(
         _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
@@ -233,13 +252,21 @@ def register_controller(
     *,
     replace: bool = False,
     prepare: Callable[[Cell], None] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> None:
-    """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`."""
+    """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`;
+    ``env_kwargs``: the env keywords it needs (see :class:`ControllerSpec`)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"controller name must be a non-empty string, got {name!r}")
     if name in CONTROLLERS and not replace:
         raise ValueError(f"controller {name!r} is already registered (pass replace=True)")
-    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare)
+    pairs = tuple(sorted((env_kwargs or {}).items()))
+    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare, pairs)
+
+
+def controller_env_kwargs(name: str) -> dict[str, Any]:
+    """The ``gymnasium.make`` keywords controller ``name`` needs (laid over a cell's)."""
+    return dict(_spec(name).env_kwargs)
 
 
 def controller_names() -> tuple[str, ...]:
