@@ -1,0 +1,103 @@
+"""How wide is the window of first tilts that rolls the cube two faces in cycle mode?
+
+::
+
+    python -m benchmarks.cycle_window --seeds 5 --lo 30 --hi 60 --step 1
+
+Plays PalmRoll-v0 in ``action_mode="cycle"`` (cube, face 0 to face 2 by default) with the
+first cycle's tilt fixed at each value of the sweep, and two rules for the later cycles:
+
+- ``rule``: :class:`controllers.cycle_expert.CycleExpert` (the paper's tilt rule) after the
+  fixed first tilt;
+- ``constant``: the same tilt for every cycle.
+
+Prints one line per first tilt: the successes out of the seeds for each rule, and at the end
+the tilts at which every seed succeeded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.grid import calibrated_epsilon
+from controllers.cycle_expert import CycleExpert
+
+__all__ = ["RULES", "main", "play", "sweep"]
+
+#: The later-cycle rules of the sweep.
+RULES: tuple[str, ...] = ("rule", "constant")
+
+
+def play(env: gym.Env[Any, Any], first_tilt: float, rule: str, seed: int) -> bool:
+    """One episode from ``reset(seed=seed)`` with the first cycle's tilt ``first_tilt`` (rad)
+    and ``rule`` for the later ones; whether it succeeded."""
+    base = env.unwrapped
+    obs, _ = env.reset(seed=seed)
+    expert = None
+    if rule == "rule":
+        value = calibrated_epsilon(base.prior.prism)  # type: ignore[attr-defined]
+        expert = CycleExpert(env, epsilon_value=value, first_tilt=first_tilt)
+    done, first = False, True
+    info: dict[str, Any] = {}
+    while not done:
+        if expert is None:
+            action = base.tilt_action(first_tilt)  # type: ignore[attr-defined]
+        else:
+            action, _ = expert.predict(obs, episode_start=np.array([first]))
+        first = False
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    return bool(info.get("is_success", False))
+
+
+def sweep(
+    tilts_deg: Sequence[float], seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None
+) -> dict[str, dict[float, int]]:
+    """Successes per rule and first tilt (deg) over ``seeds``."""
+    kwargs = {"prism": "cube", "initial_face": 0, "target_face": 2, **(env_kwargs or {})}
+    env = gym.make("PalmRoll-v0", action_mode="cycle", **kwargs)
+    out: dict[str, dict[float, int]] = {rule: {} for rule in RULES}
+    try:
+        for tilt in tilts_deg:
+            for rule in RULES:
+                out[rule][tilt] = sum(play(env, math.radians(tilt), rule, s) for s in seeds)
+            print(
+                f"first tilt {tilt:5.1f} deg: "
+                + ", ".join(f"{rule} {out[rule][tilt]}/{len(seeds)}" for rule in RULES),
+                flush=True,
+            )
+    finally:
+        env.close()
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m benchmarks.cycle_window``."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.cycle_window")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--lo", type=float, default=30.0, help="first tilt (deg)")
+    parser.add_argument("--hi", type=float, default=60.0)
+    parser.add_argument("--step", type=float, default=1.0)
+    args = parser.parse_args(argv)
+    tilts = [float(t) for t in np.arange(args.lo, args.hi + 1e-9, args.step)]
+    seeds = list(range(args.seeds))
+    out = sweep(tilts, seeds)
+    for rule in RULES:
+        full = [t for t in tilts if out[rule][t] == len(seeds)]
+        some = [t for t in tilts if out[rule][t] > 0]
+        print(
+            f"{rule}: every seed succeeds at {full or 'no tilt'}; some seed at {some or 'no tilt'}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
