@@ -559,7 +559,13 @@ def train(
         from stable_baselines3 import HerReplayBuffer
 
         hyper["replay_buffer_class"] = HerReplayBuffer
-        hyper["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+        # The rewards read the info (at rest, dropped, the previous achieved goal): HER must
+        # keep each transition's info to recompute them (copy_info_dict).
+        hyper["replay_buffer_kwargs"] = {
+            "n_sampled_goal": 4,
+            "goal_selection_strategy": "future",
+            "copy_info_dict": True,
+        }
     cls = {"ppo": PPO, "sac": SAC, "bc": PPO}[algo]
     model = cls(
         cfg.policy,
