@@ -20,10 +20,13 @@ Why these numbers:
   state-dependent exploration noise held over many steps moves the palm by more than the
   few degrees of a per-step Gaussian random walk on a rate-limited tilt (issue 18).
 - Cycle mode (``action_mode="cycle"``, :data:`CYCLE_CONFIGS`): one transition per contact
-  cycle, a handful per episode, so short rollouts (2 envs x 128 cycles), ``gamma`` 0.99 (the
-  success is at most a few transitions away; the env's ``reward_gamma`` for the dense reward is
-  the same 0.99) and a wider initial policy noise is not needed (the action is the whole tilt
-  range). SAC trains one gradient step per cycle after 256 random cycles.
+  cycle, a handful per episode, and each costs tens of env steps, so PPO updates often on
+  short rollouts (2 envs x 64 cycles, learning rate 1e-3), ``gamma`` 0.99 (the success is a few
+  transitions away; the env's ``reward_gamma`` for the dense reward is the same 0.99) and an
+  initial policy noise of std 0.6 (18 deg of tilt; SB3's 1.0 is 30 deg, and with it a first
+  run of 4 k cycles kept its mean tilt at 15-26 deg, succeeding only through the noise:
+  50 % of its training episodes, 0 of 20 deterministic ones). SAC trains one gradient step per
+  cycle after 256 random cycles.
 - ``bc`` fits the SB3 PPO policy (a [64, 64] MLP) to the recorded (observation, action) pairs by
   maximising the log-likelihood of the expert's actions with Adam; ``steps`` are gradient steps
   on batches of ``batch_size``.
@@ -120,8 +123,8 @@ _PPO_CYCLE = RLConfig(
     policy="MultiInputPolicy",
     n_envs=2,
     hyperparameters={
-        "learning_rate": 3e-4,
-        "n_steps": 128,
+        "learning_rate": 1e-3,
+        "n_steps": 64,
         "batch_size": 64,
         "n_epochs": 10,
         "gamma": 0.99,
@@ -130,7 +133,7 @@ _PPO_CYCLE = RLConfig(
         "ent_coef": 0.0,
         "vf_coef": 0.5,
         "max_grad_norm": 0.5,
-        "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}},
+        "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "log_std_init": -0.5},
     },
 )
 
