@@ -158,6 +158,7 @@ def _command(
     checkpoint_every: int | None,
     dataset_id: str | None = None,
     her: bool = False,
+    max_wall: float | None = None,
 ) -> str:
     """The ``palm-roll-bench train`` command line that makes this run."""
     words = ["palm-roll-bench", "train", "--algo", algo, "--env-id", env_id]
@@ -168,6 +169,8 @@ def _command(
         words += ["--dataset-id", dataset_id]
     if her:
         words += ["--her"]
+    if max_wall is not None:
+        words += ["--max-wall", f"{max_wall:g}"]
     if tensorboard is not None:
         words += ["--tensorboard", str(tensorboard)]
     if checkpoint_every is not None:
@@ -209,10 +212,11 @@ def _curve_callback(
     progress_every: float = 30.0,
     label: str = "",
     stream: IO[str] | None = None,
+    max_wall: float | None = None,
 ) -> Any:
     """An SB3 callback: one CSV row per finished training episode, periodic deterministic
     evaluations (the learning curve; the best model is saved to ``best_path``), and a progress
-    line every ``progress_every`` seconds."""
+    line every ``progress_every`` seconds; it stops the training after ``max_wall`` seconds."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class CurveCallback(BaseCallback):
@@ -271,6 +275,9 @@ def _curve_callback(
             if progress_every and now - self._last_print >= progress_every:
                 self._last_print = now
                 self.progress(now)
+            if max_wall is not None and now - self._start >= max_wall:
+                self.progress(now)
+                return False  # the wall-time budget is spent: SB3 stops learning
             return True
 
         def evaluate(self) -> None:
@@ -486,6 +493,7 @@ def train(
     eval_every: int | None = None,
     eval_episodes: int = 10,
     progress_every: float = 30.0,
+    max_wall: float | None = None,
 ) -> TrainResult:
     """Train ``algo`` on ``env_id`` for ``steps`` steps; write model, metadata and curves.
 
@@ -510,6 +518,8 @@ def train(
             curve); None: a tenth of ``steps``; 0: never.
         eval_episodes: Episodes per evaluation (seeds EVAL_SEED, EVAL_SEED + 1, ...).
         progress_every: Seconds between progress lines (0: none).
+        max_wall: Stop learning after this many seconds of wall time (the steps done are in
+            the metadata), None: run the whole budget.
 
     Returns:
         The metadata (also written to ``<name>.json``), with the paths of the outputs.
@@ -543,7 +553,17 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     name = run_name(algo, env_id)
     command = _command(
-        algo, env_id, env_kwargs, steps, seed, out, tensorboard, checkpoint_every, dataset_id, her
+        algo,
+        env_id,
+        env_kwargs,
+        steps,
+        seed,
+        out,
+        tensorboard,
+        checkpoint_every,
+        dataset_id,
+        her,
+        max_wall,
     )
     every = max(1, steps // 10) if eval_every is None else int(eval_every)
     load_start = os.getloadavg()
@@ -588,6 +608,7 @@ def train(
         best_path=best_path if algo != "bc" else None,
         progress_every=progress_every,
         label=name,
+        max_wall=max_wall,
     )
     callbacks: list[Any] = [curve]
     if checkpoint_every is not None:
@@ -639,6 +660,7 @@ def train(
         best_eval_success_rate=max(e["success_rate"] for e in evals) if evals else None,
         eval_episodes=eval_episodes if evals else None,
         her=her,
+        max_wall=max_wall,
         dataset_id=dataset_id,
         bc_samples=samples if algo == "bc" else None,
         load_average_start=[round(v, 2) for v in load_start],
@@ -716,6 +738,13 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--progress-every", type=float, default=30.0, metavar="SECONDS", help="0: quiet"
     )
+    parser.add_argument(
+        "--max-wall",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="stop learning after this wall time (the budget of a comparison)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -737,6 +766,7 @@ def run(args: argparse.Namespace) -> int:
             eval_every=args.eval_every,
             eval_episodes=args.eval_episodes,
             progress_every=args.progress_every,
+            max_wall=args.max_wall,
         )
     except (ValueError, gym.error.Error) as exc:
         print(f"palm-roll-bench train: {exc}", file=sys.stderr)
