@@ -24,9 +24,11 @@ class PalmRollEnv(RollEnv):
     simulated Shadow Dexterous Hand, held palm-up by a 6-DOF arm mount, carries a prism that
     rests on one of its faces at a spot of the palm. By tilting the palm about the hand x-axis
     the prism is rolled face over face toward the fingertips (hand +z; toward the wrist when
-    the roll's plan says so) and must come to rest on the target face, still on the hand. The paper's energy-based controller solves it with one
-    tilt per contact cycle (``controllers.PalmExpert``); RL baselines learn it through the same
-    one-number ``"tilt"`` action.
+    the roll's plan says so) and must come to rest on the target face, still on the hand. The
+    paper's energy-based controller solves it with one tilt per contact cycle
+    (``controllers.PalmExpert`` through the per-step ``"tilt"`` action,
+    ``controllers.cycle_expert.CycleExpert`` through the ``"cycle"`` action); RL baselines learn
+    it through either.
 
     Frames: the hand frame has its origin at the centre of the palm surface, x across the palm
     (thumb side), y the palm normal, z toward the fingertips. The prism's joining edges lie
@@ -36,8 +38,9 @@ class PalmRollEnv(RollEnv):
 
     ## Action Space
 
-    A ``Box(-1, 1, float32)``, mapped linearly onto each actuator's control range
-    (``ctrl = mid + a * half_range``). Two modes (``action_mode``):
+    A ``Box(-1, 1, float32)``. Three modes (``action_mode``); in ``"tilt"`` and ``"full"`` the
+    action is mapped linearly onto each actuator's control range (``ctrl = mid + a *
+    half_range``) and held for one env step (``frame_skip`` physics steps):
 
     ``"tilt"`` (default) -- shape (1,):
 
@@ -69,6 +72,32 @@ class PalmRollEnv(RollEnv):
     The control ranges are the joint ranges of ``assets/README.md``; the J0 actuators drive a
     finger's J2, which its J1 follows.
 
+    ``"cycle"`` -- shape (1,): the palm tilt for the coming contact cycle, the paper's interface
+    ("only sent one command to the robotic hand per contact cycle"). ``a`` in [-1, 1] commands
+    ``theta = lo + (a + 1) / 2 (hi - lo)`` with ``(lo, hi) = CYCLE_TILT_RANGE`` = (0, 60 deg)
+    (``env.unwrapped.cycle_tilt(a)``; clipped; NaN raises ValueError); cycles roll toward the
+    fingertips only (a roll the plan sends toward the wrist needs the ``"tilt"`` mode). One
+    ``step`` runs env steps of the tilt mode with that target (the same
+    ``max_tilt_rate`` limit) until the cycle ends, judged on the true state after each env step,
+    first rule that holds:
+
+    1. the episode terminates (success, object lost, simulation diverged);
+    2. the centre of mass passes the vertical through the next pivot -- ``r1`` of the cycle's
+       face, along the horizontal of hand +z, by 0.1 mm (``CYCLE_APEX_MARGIN``): the object
+       is past the apex, a new contact cycle starts, the cycle's face becomes the next one;
+    3. it passes back over the face's other end ``r0`` (rolling toward the wrist): the face
+       before becomes the cycle's face;
+    4. the palm has reached the commanded tilt and the object has since been at rest on the
+       hand (the speeds of success 1) for 0.2 s: the cycle's face becomes the resting face;
+    5. the cycle has run ``cycle_max_steps`` env steps (300, 3 s at the default frame skip).
+
+    The env's cycle face starts at ``initial_face``; ``info["cycle_face"]`` carries it. The
+    episode is truncated (``truncated=True``) once its env steps reach ``cycle_step_limit``
+    (500: the 5 s that ``max_episode_steps`` gives the tilt mode), whichever cycle is under way;
+    the registered ``max_episode_steps`` (500 steps, here cycles) then never binds before.
+
+    ``env.unwrapped.tilt_action(theta)`` gives the action for a tilt in rad, in every mode.
+
     ## Observation Space
 
     A ``Dict`` in the goal-conditioned layout of the Shadow Hand manipulation environments.
@@ -89,6 +118,12 @@ class PalmRollEnv(RollEnv):
     Corner j of the block is ``env.unwrapped.prior.tracked_corners[j]`` in the object frame;
     each coordinate carries Gaussian noise of standard deviation ``vision_noise_std``.
     :func:`palm_roll_env.vision.estimate_pose` turns the block into a pose estimate.
+
+    In ``"cycle"`` mode the vector has 3k more entries at its end, ``3k+61 .. 6k+60``: the
+    corners' finite-difference velocity ``(vision - vision one env step before) / dt`` (m/s;
+    block ``vision_velocity`` of ``env.unwrapped.observation_layout``), the velocity at the
+    cycle's start that eq. 5's energy needs; it is what the sensor's last two frames give,
+    noise included (zeros after a reset, when the object rests).
 
     ``achieved_goal`` -- (cos a, sin a) of the object's roll angle a about the hand x-axis,
     estimated from the vision block (with ``vision_noise_std=0`` the block's fit is the
@@ -112,9 +147,29 @@ class PalmRollEnv(RollEnv):
     The reward uses the observed (noisy) goal, as a learner would; success is judged on the
     true state.
 
+    ``reward_type`` chooses among three rewards (``RewardType``); every one keeps the three
+    keys in ``info`` and ``compute_reward`` reproduces it:
+
+    - ``"default"``: the sum above;
+    - ``"sparse"``: ``reward_success + reward_drop`` (``reward_distance`` is 0);
+    - ``"dense"``: the sparse terms plus ``reward_shaping`` = gamma Phi(s') - Phi(s), shaping by
+      a potential (Ng, Harada and Russell, ICML 1999: it leaves the optimal policies of the
+      sparse reward unchanged) on the remaining roll angle, ``Phi = -2 delta / pi``
+      (``SHAPING_WEIGHT``; ``env.unwrapped.potential(achieved, desired)``), gamma =
+      ``reward_gamma`` (0.99; give the learner's discount). s is the state at the start of the
+      step: ``info["previous_achieved_goal"]`` carries its achieved goal, so that hindsight
+      relabelling recomputes the shaping for another desired goal (keep the infos:
+      ``HerReplayBuffer(copy_info_dict=True)``). delta is the shortest angle between the
+      goals, which falls monotonically along rolls of up to half a turn (the cube's two-face
+      roll); Phi of a terminal state is not set to 0.
+
+    In ``"cycle"`` mode a transition's reward is that of its last env step, with ``s`` its
+    first state (so the shaping of the whole cycle is paid at once).
+
     ## Starting State
 
-    Hand palm-up at its home pose, palm horizontal; the object at rest on ``initial_face``
+    Hand palm-up at its home pose, palm horizontal; the object at rest on the episode's initial
+    face (the face pair is chosen per reset, see Goals below)
     with its centre of mass above ``drop_spot``, shifted by up to 2 mm along the palm and
     turned by up to 0.02 rad about the palm normal (seeded; ``randomize`` widens both). The
     default spot depends on the direction the roll's plan chose (``env.unwrapped.roll_plan``,
@@ -139,6 +194,22 @@ class PalmRollEnv(RollEnv):
     range (``require_reachable=False`` keeps the plan and runs such an episode anyway). The
     plan is made for the unrandomised object.
 
+    ## Goals
+
+    Each reset chooses the episode's (initial face, target face) pair, as goal-conditioned envs
+    draw their goals; ``env.unwrapped.initial_face`` / ``target_face`` are the episode's pair:
+
+    - ``reset(options={"initial_face": i, "target_face": k})`` (either key alone keeps the
+      constructor's other face) for one episode;
+    - ``reset(options={"random_faces": True})``, or ``random_faces=True`` at construction for
+      every reset: a pair of two different faces the prism can rest on, drawn uniformly from
+      the env's generator (reproducible from the reset seed);
+    - otherwise the constructor's pair.
+
+    Every pair passes the same checks as the constructor's (``RollEnv._check_face_pair``);
+    another key of ``options``, or a face pair together with ``random_faces``, raises
+    ValueError.
+
     ## Episode End
 
     Termination:
@@ -153,7 +224,8 @@ class PalmRollEnv(RollEnv):
     3. failure -- the simulation diverged (``info["sim_unstable"]``); the last healthy
        observation is returned, never NaN.
 
-    Truncation: 500 steps (5 s at the default ``frame_skip`` of 10) by ``max_episode_steps``.
+    Truncation: 500 steps (5 s at the default ``frame_skip`` of 10) by ``max_episode_steps``;
+    in ``"cycle"`` mode by the env itself at ``cycle_step_limit`` env steps (see Action Space).
 
     ## Information
 
@@ -162,7 +234,12 @@ class PalmRollEnv(RollEnv):
     linear, angular; world), ``resting_face``, ``kinetic_energy`` (J, eq. 5), ``palm_tilt``
     (rad), ``contact_count`` (object-hand contacts), ``on_hand`` (resting on the hand as in
     success 1), ``at_rest``, ``dropped``, ``sim_unstable``, ``is_success``, ``time`` (s),
-    ``perturbation_force`` (N, world; zeros without ``perturbation``), and the reward terms.
+    ``perturbation_force`` (N, world; zeros without ``perturbation``), and the reward terms
+    (with ``reward_type="dense"`` also ``reward_shaping`` and ``previous_achieved_goal``). In
+    ``"cycle"`` mode the info is that of the cycle's last env step plus ``cycle_end`` (why it
+    ended: ``CycleEnd`` values "apex", "apex_backward", "rest", "terminated", "cap",
+    "time_limit"), ``cycle_face``, ``cycle_tilt`` (rad), ``cycle_env_steps``,
+    ``cycle_physics_steps`` (= env steps x ``frame_skip``) and ``episode_env_steps``.
     Every array of the observation and the info is the caller's own, new at every step.
 
     ## Arguments
@@ -179,8 +256,8 @@ class PalmRollEnv(RollEnv):
     | `vision_vertices`  | int                      | 3        | corners the vision sensor tracks (>= 3) |
     | `frame_skip`       | int                      | 10       | physics steps (1 ms) per env step |
     | `randomize`        | dict, Randomization or None | None  | per-reset ranges: mass, friction, com_offset, vision_noise_std, drop_position, drop_angle |
-    | `action_mode`      | "tilt" or "full"         | "tilt"   | see Action Space |
     | `drop_spot`        | (float, float) or None   | None     | hand (x, z) of the start spot (m), x within 0.1 m, z from -0.1 m to the fingers' end, 0.1375 m; None: at the palm's wrist edge, or the fingers' end for a backward roll (see Starting State) |
+    | `action_mode`      | "tilt", "full" or "cycle" | "tilt"  | see Action Space |
     | `max_tilt_rate`    | float                    | 3.0      | rate limit of the tilt target, both modes (rad/s) |
     | `tilt_axis`        | float                    | 0.0      | tilt mode: hand z (m) of the line along hand x the palm turns about (the mount slides keep it still); 0 is the mount's hinge through the palm centre |
     | `rough_faces`      | float                    | 0.0      | bump height of rough faces (m, Fig. 8b); the prior stays smooth |
@@ -203,6 +280,11 @@ class PalmRollEnv(RollEnv):
     and returns None. A bad camera raises ValueError naming the valid ones. Without a display,
     frames are drawn through EGL (``MUJOCO_GL`` unset or ``egl``) whatever was imported first;
     ``MUJOCO_GL=osmesa`` or ``glfw`` choose another backend.
+    | `reward_type`      | str                      | "default" | "default", "sparse" or "dense" (see Rewards) |
+    | `reward_gamma`     | float                    | 0.99     | the discount of the dense reward's shaping, in [0, 1] |
+    | `random_faces`     | bool                     | False    | draw the face pair at every reset (see Goals) |
+    | `cycle_max_steps`  | int                      | 300      | cycle mode: the env steps after which a cycle ends anyway |
+    | `cycle_step_limit` | int                      | 500      | cycle mode: the env steps after which the episode is truncated |
 
     ## Version History
 
