@@ -82,6 +82,9 @@ class GraspRollEnv(RollEnv):
     fixed ``side`` camera is at the palm-up hand's height and does not see the table); the drop
     spot argument sets where on the palm the expert releases the object; ``roll_direction``
     must be None (the controller plans the roll once the object has landed).
+    ``reward_type``, ``reward_gamma``, ``random_faces`` and the reset options of the face pair
+    work as in PalmRoll-v0 (its Rewards and Goals sections); there is no ``"cycle"`` mode, whose
+    cycles start on the palm.
 
     ## Version History
 

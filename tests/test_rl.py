@@ -14,16 +14,17 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from benchmarks import baselines
-from benchmarks.evaluate import run_episode, run_grid
+from benchmarks.evaluate import END_REASONS, run_episode, run_grid
 from benchmarks.grid import (
     CONTROLLERS,
     Cell,
     ControllerUnavailableError,
     check_controller,
+    controller_env_kwargs,
     product_grid,
 )
 from benchmarks.rl_config import RLConfig, get_config
-from benchmarks.train import CURVE_COLUMNS, train
+from benchmarks.train import CURVE_COLUMNS, EVAL_COLUMNS, train
 
 #: A short time limit keeps the tiny runs' episodes (and so their curves) short.
 SHORT = {"prism": "cube", "initial_face": 0, "target_face": 2, "max_episode_steps": 64}
@@ -72,6 +73,8 @@ def test_configs_are_data_and_copies() -> None:
         get_config("dqn", "PalmRoll-v0")
     with pytest.raises(ValueError, match="no ppo config"):
         get_config("ppo", "CartPole-v1")
+    assert get_config("ppo", "PalmRoll-v0").hyperparameters["use_sde"] is True
+    assert get_config("sac", "PalmRoll-v0", "cycle").n_envs == 2
 
 
 # --- train, then evaluate -------------------------------------------------------------------
@@ -79,9 +82,19 @@ def test_configs_are_data_and_copies() -> None:
 def test_tiny_training_saves_a_model_evaluate_loads(
     algo: str, steps: int, tmp_path: Path, temporary_controllers: list[str]
 ) -> None:
-    meta = train(algo, "PalmRoll-v0", SHORT, steps, seed=3, out_dir=tmp_path, config=_tiny(algo))
+    meta = train(
+        algo,
+        "PalmRoll-v0",
+        SHORT,
+        steps,
+        seed=3,
+        out_dir=tmp_path,
+        config=_tiny(algo),
+        eval_every=steps // 2,
+        eval_episodes=1,
+    )
     name = f"{algo}_palmroll"
-    for suffix in (".zip", ".json", "_curve.csv", "_curve.png"):
+    for suffix in (".zip", ".json", "_curve.csv", "_curve.png", "_eval.csv"):
         assert (tmp_path / f"{name}{suffix}").is_file(), suffix
     saved = json.loads((tmp_path / f"{name}.json").read_text())
     assert saved["seed"] == 3 and saved["steps"] == steps and saved["algo"] == algo
@@ -106,19 +119,89 @@ def test_tiny_training_saves_a_model_evaluate_loads(
     assert row == {**run_episode(cell, 0), "wall_seconds": row["wall_seconds"]}
 
 
+CYCLE = {**CUBE, "action_mode": "cycle", "reward_type": "dense", "cycle_step_limit": 120}
+
+
+@pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", True)])
+def test_tiny_cycle_mode_training_saves_a_model_evaluate_loads(
+    algo: str, her: bool, tmp_path: Path, temporary_controllers: list[str]
+) -> None:
+    config = _tiny(algo)
+    config = RLConfig(n_envs=2, hyperparameters=config.hyperparameters)  # a SubprocVecEnv
+    meta = train(
+        algo,
+        "PalmRoll-v0",
+        CYCLE,
+        64,
+        seed=1,
+        out_dir=tmp_path,
+        config=config,
+        her=her,
+        eval_every=32,
+        eval_episodes=1,
+        progress_every=0,
+    )
+    assert meta["env_steps_done"] > meta["timesteps_done"] >= 64  # many env steps per cycle
+    assert meta["her"] is her and ("--her" in meta["command"]) is her
+    with open(tmp_path / f"{algo}_palmroll_eval.csv", encoding="utf-8") as handle:
+        evals = list(csv.DictReader(handle))
+    assert tuple(evals[0]) == EVAL_COLUMNS and len(evals) >= 2
+    controller = f"{algo}-cycle-test"
+    temporary_controllers.append(controller)
+    baselines.register_model(controller, tmp_path / f"{algo}_palmroll.zip")
+    assert controller_env_kwargs(controller) == {"action_mode": "cycle"}
+    row = run_episode(Cell.make(controller, "PalmRoll-v0", **CUBE), 0)
+    assert row["controller"] == controller and row["end_reason"] in END_REASONS
+
+
+def test_bc_clones_recorded_cycle_expert_demonstrations(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, temporary_controllers: list[str]
+) -> None:
+    pytest.importorskip("minari")
+    pytest.importorskip("h5py")
+    from benchmarks.record import record_expert_dataset
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "data"))
+    kwargs = {**CUBE, "action_mode": "cycle"}
+    record_expert_dataset(
+        "palmroll/test-cycle-v0", "PalmRoll-v0", kwargs, episodes=2, controller="expert-cycle"
+    )
+    meta = train(
+        "bc",
+        "PalmRoll-v0",
+        kwargs,
+        200,
+        seed=0,
+        out_dir=tmp_path,
+        dataset_id="palmroll/test-cycle-v0",
+        eval_every=100,
+        eval_episodes=1,
+    )
+    assert meta["bc_samples"] >= 6 and "--dataset-id palmroll/test-cycle-v0" in meta["command"]
+    controller = "bc-test"
+    temporary_controllers.append(controller)
+    baselines.register_model(controller, tmp_path / "bc_palmroll.zip")
+    row = run_episode(Cell.make(controller, "PalmRoll-v0", **CUBE), 0)
+    assert row["controller"] == controller and row["end_reason"] in END_REASONS
+
+
 def test_train_rejects_bad_arguments(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown"):
         train("a2c", out_dir=tmp_path)
     with pytest.raises(ValueError, match="steps"):
         train("ppo", steps=0, out_dir=tmp_path)
+    with pytest.raises(ValueError, match="dataset"):
+        train("bc", out_dir=tmp_path)
+    with pytest.raises(ValueError, match="her"):
+        train("ppo", her=True, out_dir=tmp_path)
 
 
 # --- the shipped baselines ------------------------------------------------------------------
 def test_baselines_are_registered_and_check_for_their_files(tmp_path: Path) -> None:
-    assert {"ppo", "sac"} <= set(CONTROLLERS)
+    assert {"ppo", "sac", "bc"} <= set(CONTROLLERS)
     try:
         baselines.register_baselines(tmp_path)  # an empty folder: no model files
-        for name in ("ppo", "sac"):
+        for name in ("ppo", "sac", "bc"):
             with pytest.raises(ControllerUnavailableError, match="missing"):
                 check_controller(name)
         (tmp_path / "ppo_palmroll.zip").write_text("version https://git-lfs.github.com/spec/v1\n")
@@ -128,13 +211,14 @@ def test_baselines_are_registered_and_check_for_their_files(tmp_path: Path) -> N
         baselines.register_baselines()
 
 
-@pytest.mark.parametrize("name", ["ppo", "sac"])
+@pytest.mark.parametrize("name", ["ppo", "sac", "bc"])
 def test_shipped_baseline_runs_an_episode(name: str) -> None:
     if not baselines.model_path(name).is_file():
         pytest.skip(f"{baselines.model_path(name)} is not shipped in this checkout")
     check_controller(name)
     meta = json.loads(baselines.model_path(name).with_suffix(".json").read_text())
-    assert meta["algo"] == name and meta["env_kwargs"] == CUBE and "command" in meta
+    assert meta["algo"] == name and "command" in meta
+    assert all(meta["env_kwargs"].get(k, v) == v for k, v in CUBE.items())
     row = run_episode(Cell.make(name, "PalmRoll-v0", max_episode_steps=50, **CUBE), 0)
     assert row["steps"] <= 50 and row["end_reason"] in ("success", "dropped", "truncated")
 
