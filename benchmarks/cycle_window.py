@@ -9,7 +9,12 @@ first cycle's tilt fixed at each value of the sweep, and two rules for the later
 
 - ``rule``: :class:`controllers.cycle_expert.CycleExpert` (the paper's tilt rule) after the
   fixed first tilt;
+- ``flat``: a flat palm (0) for every later cycle: the first tilt alone must roll the cube
+  over exactly two apexes (the issue's one-tilt probe);
 - ``constant``: the same tilt for every cycle.
+
+With ``rule`` an object that did not tip is tipped again by the rule, so the line also gives
+the mean number of cycles it took.
 
 Prints one line per first tilt: the successes out of the seeds for each rule, and at the end
 the tilts at which every seed succeeded.
@@ -33,29 +38,30 @@ from controllers.cycle_expert import CycleExpert
 __all__ = ["RULES", "main", "play", "sweep"]
 
 #: The later-cycle rules of the sweep.
-RULES: tuple[str, ...] = ("rule", "constant")
+RULES: tuple[str, ...] = ("rule", "flat", "constant")
 
 
-def play(env: gym.Env[Any, Any], first_tilt: float, rule: str, seed: int) -> bool:
+def play(env: gym.Env[Any, Any], first_tilt: float, rule: str, seed: int) -> tuple[bool, int]:
     """One episode from ``reset(seed=seed)`` with the first cycle's tilt ``first_tilt`` (rad)
-    and ``rule`` for the later ones; whether it succeeded."""
+    and ``rule`` for the later ones; whether it succeeded, and its cycles."""
     base = env.unwrapped
     obs, _ = env.reset(seed=seed)
     expert = None
     if rule == "rule":
         value = calibrated_epsilon(base.prior.prism)  # type: ignore[attr-defined]
         expert = CycleExpert(env, epsilon_value=value, first_tilt=first_tilt)
-    done, first = False, True
+    done, cycles = False, 0
     info: dict[str, Any] = {}
     while not done:
-        if expert is None:
-            action = base.tilt_action(first_tilt)  # type: ignore[attr-defined]
+        if expert is not None:
+            action, _ = expert.predict(obs, episode_start=np.array([cycles == 0]))
         else:
-            action, _ = expert.predict(obs, episode_start=np.array([first]))
-        first = False
+            tilt = first_tilt if (rule == "constant" or cycles == 0) else 0.0
+            action = base.tilt_action(tilt)  # type: ignore[attr-defined]
+        cycles += 1
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
-    return bool(info.get("is_success", False))
+    return bool(info.get("is_success", False)), cycles
 
 
 def sweep(
@@ -67,13 +73,13 @@ def sweep(
     out: dict[str, dict[float, int]] = {rule: {} for rule in RULES}
     try:
         for tilt in tilts_deg:
+            words = []
             for rule in RULES:
-                out[rule][tilt] = sum(play(env, math.radians(tilt), rule, s) for s in seeds)
-            print(
-                f"first tilt {tilt:5.1f} deg: "
-                + ", ".join(f"{rule} {out[rule][tilt]}/{len(seeds)}" for rule in RULES),
-                flush=True,
-            )
+                runs = [play(env, math.radians(tilt), rule, s) for s in seeds]
+                out[rule][tilt] = sum(ok for ok, _ in runs)
+                cycles = float(np.mean([n for _, n in runs]))
+                words.append(f"{rule} {out[rule][tilt]}/{len(seeds)} ({cycles:.1f} cycles)")
+            print(f"first tilt {tilt:5.1f} deg: " + ", ".join(words), flush=True)
     finally:
         env.close()
     return out

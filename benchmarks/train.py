@@ -337,6 +337,9 @@ def _make_vec_env(
         def make() -> gym.Env[Any, Any]:
             import torch
 
+            from palm_roll_env.registration import register_envs
+
+            register_envs()  # a subprocess started afresh (forkserver) has not imported them
             torch.set_num_threads(1)
             env = gym.make(env_id, **env_kwargs)
             env = Monitor(env, info_keywords=keywords)

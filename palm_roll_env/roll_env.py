@@ -105,7 +105,10 @@ class RewardType(str, Enum):
 
 
 class CycleEnd(str, Enum):
-    """Why a cycle-mode step ended (``info["cycle_end"]``)."""
+    """Why a cycle-mode step ended (``info["cycle_end"]``; RESET in the info of a reset)."""
+
+    #: No cycle yet: the info of ``reset``.
+    RESET = "reset"
 
     #: The centre of mass passed the vertical through the next pivot (r1 of the base face):
     #: the next contact cycle starts.
@@ -745,7 +748,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             # At rest: the frame "before" the first one is the first one (zero velocity).
             self._previous_vision = obs["observation"][self._vision_slice].copy()
             obs = self._cycle_obs(obs, self._previous_vision)
-            info["cycle_face"] = self._cycle_face
+            # The keys of a cycle's info, so that every info of an episode has the same keys.
+            info.update(
+                cycle_end=CycleEnd.RESET.value,
+                cycle_face=self._cycle_face,
+                cycle_tilt=info["palm_tilt"],
+                cycle_env_steps=0,
+                cycle_physics_steps=0,
+                episode_env_steps=0,
+            )
         if self.render_mode == "human":
             self.render()
         return obs, info
