@@ -490,11 +490,13 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
         cls = type(self)
         # The step takes the reward from the info's terms unless a subclass changes the rule.
-        self._plain_reward = (
+        own_rule = (
             cls.compute_reward is RollEnv.compute_reward
             and cls.reward_terms is RollEnv.reward_terms
-            and self.reward_type is RewardType.DEFAULT
         )
+        self._plain_reward = own_rule and self.reward_type is RewardType.DEFAULT
+        #: The reward is the sum of the info's terms (no subclass changes the rule).
+        self._terms_reward = own_rule
         self._vision_slice = self.observation_layout.blocks["vision"]
 
     # --- arguments -------------------------------------------------------------------------
@@ -805,8 +807,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             )
         finally:
             sim.end_readout()
-        if self._plain_reward:
+        if self._terms_reward:
             reward = info["reward_distance"] + info["reward_success"] + info["reward_drop"]
+            reward += info.get("reward_shaping", 0.0)
         else:
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
@@ -1119,6 +1122,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
     ) -> dict[str, Any]:
         """The terms of the "sparse" and "dense" rewards (see the class docstring)."""
+        if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
+            return self._one_goal_learner_terms(achieved.tolist(), desired.tolist(), info)
         infos = [info] if isinstance(info, Mapping) else list(info)
         dropped = np.array([bool(i.get("dropped", False)) for i in infos])
         at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
@@ -1151,6 +1156,33 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if single:
             return {key: float(value) for key, value in terms.items()}
         return terms
+
+    def _one_goal_learner_terms(
+        self, achieved: list[float], desired: list[float], info: Mapping[str, Any]
+    ) -> dict[str, float]:
+        """:meth:`_learner_reward_terms` of one goal pair, in floats (the step's path)."""
+        (a0, a1), (d0, d1) = achieved, desired
+        distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
+        dropped = bool(info.get("dropped", False))
+        near = distance < GOAL_TOLERANCE
+        terms = {
+            "reward_distance": 0.0,
+            "reward_success": SUCCESS_BONUS
+            * (near and bool(info.get("at_rest", False)) and not dropped),
+            "reward_drop": -DROP_PENALTY * dropped,
+        }
+        if self.reward_type is RewardType.DENSE:
+            previous = info.get("previous_achieved_goal")
+            if previous is None:
+                raise ValueError(
+                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
+                    "carries it)"
+                )
+            p0, p1 = (float(v) for v in previous)
+            before = abs(math.atan2(p0 * d1 - p1 * d0, p0 * d0 + p1 * d1))
+            scale = -SHAPING_WEIGHT / math.pi
+            terms["reward_shaping"] = self.reward_gamma * scale * distance - scale * before
+        return {key: float(value) for key, value in terms.items()}
 
     # --- info: the true state, for evaluation ----------------------------------------------
     def _get_info(
