@@ -83,11 +83,18 @@ def _algorithm_class(algo: str) -> Any:
 
 @functools.lru_cache(maxsize=16)
 def load_model(algo: str, path: str) -> Any:
-    """``PPO.load(path)`` / ``SAC.load(path)`` on the CPU, cached per process."""
+    """``PPO.load(path)`` / ``SAC.load(path)`` on the CPU, cached per process.
+
+    An off-policy model is loaded without its replay buffer (one slot of a plain one): acting
+    needs none, and a model trained with ``HerReplayBuffer`` would otherwise need its env.
+    """
     import torch
 
     torch.set_num_threads(1)
-    return _algorithm_class(algo).load(path, device="cpu")
+    custom: dict[str, Any] = {}
+    if algo.lower() == "sac":
+        custom = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+    return _algorithm_class(algo).load(path, device="cpu", custom_objects=custom)
 
 
 class SB3Policy:
