@@ -25,8 +25,10 @@ Why these numbers:
   transitions away; the env's ``reward_gamma`` for the dense reward is the same 0.99) and an
   initial policy noise of std 0.6 (18 deg of tilt; SB3's 1.0 is 30 deg, and with it a first
   run of 4 k cycles kept its mean tilt at 15-26 deg, succeeding only through the noise:
-  50 % of its training episodes, 0 of 20 deterministic ones). SAC trains one gradient step per
-  cycle after 256 random cycles.
+  50 % of its training episodes, 0 of 20 deterministic ones). SAC takes 8 gradient steps per
+  cycle (learning rate 1e-3) after 256 random cycles: a cycle costs tens of env steps, a
+  gradient step of the [64, 64] nets far less, and with one step per cycle a first run kept a
+  deterministic policy that never tipped the cube (0 of 10) after 1.7 k cycles.
 - ``bc`` fits the SB3 PPO policy (a [64, 64] MLP) to the recorded (observation, action) pairs by
   maximising the log-likelihood of the expert's actions with Adam; ``steps`` are gradient steps
   on batches of ``batch_size``.
@@ -141,14 +143,14 @@ _SAC_CYCLE = RLConfig(
     policy="MultiInputPolicy",
     n_envs=2,
     hyperparameters={
-        "learning_rate": 3e-4,
+        "learning_rate": 1e-3,
         "buffer_size": 50_000,
         "learning_starts": 256,
         "batch_size": 128,
         "tau": 0.005,
         "gamma": 0.99,
         "train_freq": 1,
-        "gradient_steps": 1,
+        "gradient_steps": 8,
         "ent_coef": "auto",
         "policy_kwargs": {"net_arch": [64, 64]},
     },
