@@ -714,7 +714,12 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--env-kwargs", type=json_object, default={}, help="gymnasium.make keywords as JSON"
     )
-    parser.add_argument("--steps", type=count, default=100_000, help="env step budget")
+    parser.add_argument(
+        "--steps",
+        type=count,
+        default=100_000,
+        help="step budget: transitions (one per contact cycle in cycle mode); bc: gradient steps",
+    )
     parser.add_argument("--seed", type=non_negative_int, default=0, help="training seed (0)")
     parser.add_argument("--out-dir", default="runs", help="output directory (default: runs)")
     parser.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
@@ -737,9 +742,15 @@ def add_parser(subparsers: Any) -> None:
         metavar="STEPS",
         help="evaluate every STEPS (default: a tenth of --steps; 0: never)",
     )
-    parser.add_argument("--eval-episodes", type=count, default=10)
     parser.add_argument(
-        "--progress-every", type=float, default=30.0, metavar="SECONDS", help="0: quiet"
+        "--eval-episodes", type=count, default=10, help="episodes per evaluation (default 10)"
+    )
+    parser.add_argument(
+        "--progress-every",
+        type=float,
+        default=30.0,
+        metavar="SECONDS",
+        help="seconds between progress lines (default 30; 0: quiet)",
     )
     parser.add_argument(
         "--max-wall",
