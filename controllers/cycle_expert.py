@@ -85,10 +85,12 @@ class CycleExpert:
 
     Args:
         env: A PalmRoll-v0 environment (wrapped or not) in ``action_mode="cycle"``.
-        epsilon: The impact coefficient of eq. 2, as :class:`controllers.PalmExpert` takes it:
-            ``"calibrated"`` (default, measured in the tilt-mode expert's loop and cached),
-            ``"impact"``, ``"paper"`` or a number in [0, 1].
-        epsilon_value: For ``"calibrated"``: the value(s) to use instead of calibrating.
+        epsilon: The impact coefficient of eq. 2: ``"calibrated"`` (default: the values of
+            ``epsilon_value``, measured offline in the tilt-mode expert's closed loop by
+            ``benchmarks.grid.calibrated_epsilon``), ``"impact"`` (the rigid-impact model:
+            1/16 for a cube, too little here: 0 of 5 two-face rolls), ``"paper"`` or a number
+            in [0, 1].
+        epsilon_value: For ``"calibrated"``: one value, or one per face (required).
         margins: Margins of the tilt rule.
         first_tilt: A fixed tilt (rad) for the episode's first cycle instead of eq. 8's (to
             probe the width of its window); None: the rule's.
@@ -138,9 +140,11 @@ class CycleExpert:
             return [float(epsilon)] * n
         if epsilon == EpsilonModel.CALIBRATED.value:
             if epsilon_value is None:
-                from controllers.epsilon_loop import calibrate_epsilon_in_loop
-
-                epsilon_value = calibrate_epsilon_in_loop(prism).per_face
+                raise ValueError(
+                    "epsilon='calibrated' needs epsilon_value: the calibration runs episodes, "
+                    "which is benchmarks' work (benchmarks.grid.calibrated_epsilon(prism) gives "
+                    "it; the grid's 'expert-cycle' passes it)"
+                )
             values = np.atleast_1d(np.asarray(epsilon_value, dtype=float))
             if values.size == 1:
                 values = np.full(n, float(values[0]))

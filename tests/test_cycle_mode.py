@@ -10,6 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import palm_roll_env  # noqa: F401  (registers the environments)
+from benchmarks.grid import calibrated_epsilon
 from controllers.cycle_expert import CycleExpert, CycleStart
 from palm_roll_env.roll_env import (
     CYCLE_TILT_RANGE,
@@ -95,7 +96,7 @@ def test_cycle_mode_truncates_at_its_step_limit() -> None:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_cycle_expert_rolls_the_cube_two_faces(seed: int) -> None:
     env = _cycle_env()
-    expert = CycleExpert(env)
+    expert = CycleExpert(env, epsilon_value=calibrated_epsilon(env.unwrapped.prior.prism))
     obs, _ = env.reset(seed=seed)
     done, first = False, True
     while not done:
@@ -109,9 +110,13 @@ def test_the_cycle_expert_rolls_the_cube_two_faces(seed: int) -> None:
     env.close()
 
 
-def test_the_cycle_expert_refuses_a_tilt_mode_env() -> None:
+def test_the_cycle_expert_refuses_a_tilt_mode_env_and_a_missing_epsilon() -> None:
     env = gym.make("PalmRoll-v0", **CUBE)
     with pytest.raises(ValueError, match="cycle"):
+        CycleExpert(env)
+    env.close()
+    env = _cycle_env()
+    with pytest.raises(ValueError, match="epsilon_value"):
         CycleExpert(env)
     env.close()
 
