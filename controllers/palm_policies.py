@@ -305,13 +305,20 @@ class TiltPolicy:
                 event = tracker.restart(backward=direction < 0)
         if event is None and not done and memory["log"] and tracker.noise_free:
             _, under_way, theta = memory["log"][-1]
+            sign = -1 if under_way.backward else 1
+            face = under_way.landing_face
             if (
-                under_way.first
-                and under_way.landing_face != target
+                face != target
                 and theta != 0.0
-                and self.flicks(under_way.landing_face, -1 if under_way.backward else 1, target)
+                and (
+                    self.flicks(face, sign, target)
+                    if under_way.first
+                    else self.anticipates(face, sign)
+                )
             ):
                 memory["theta"] = self._tipping_tilt(state, under_way, theta)
+                if memory["theta"] != theta:
+                    memory["landing_tilt"] = math.inf  # no sample: the lift left the tilt
         if event is not None:
             self._learn(memory, event, state.resting_face)
             direction = -1 if event.backward else 1
@@ -337,6 +344,11 @@ class TiltPolicy:
 
     def flicks(self, face: int, direction: int, target: int) -> bool:
         """Whether tipping off ``face`` counts on the palm's own turn (PalmExpert's choice)."""
+        return False
+
+    def anticipates(self, face: int, direction: int) -> bool:
+        """Whether the palm starts down toward the next cycle's tilt while the object lifts off
+        the landing face ``face`` (PalmExpert's choice)."""
         return False
 
     def _tipping_tilt(self, state: ObjectState, cycle: CycleEvent, theta: float) -> float:
@@ -525,18 +537,36 @@ class PalmExpert(TiltPolicy):
         object over the next apexes; and not where this face tips over only at the friction
         bound (the cube at mu = 1.0: the flick tipped the 0.5 kg cube in 16 of 20 rolls).
         """
-        n = self.n_faces
         here = tip_over_tilt(self.geometry(face, direction).phi1)
-        nxt = (face + direction) % n
-        for _ in range(n - 1):
-            if self.prism.is_stable(nxt):
-                break
-            nxt = (nxt + direction) % n
+        nxt = self.next_resting_face(face, direction)
         there = tip_over_tilt(self.geometry(nxt, direction).phi1)
         cap = allowed_tilt_range(self.mu, self.margins)[1]
         if here >= cap - FLICK_GAP:
             return False  # at the friction bound the kick slips more than it tips (mu = 1)
         return nxt == target or there < here - FLICK_GAP
+
+    def next_resting_face(self, face: int, direction: int) -> int:
+        """The first face after ``face`` in ``direction`` that the prism can rest on."""
+        n = self.n_faces
+        nxt = (face + direction) % n
+        for _ in range(n - 1):
+            if self.prism.is_stable(nxt):
+                break
+            nxt = (nxt + direction) % n
+        return nxt
+
+    def anticipates(self, face: int, direction: int) -> bool:
+        """Whether the palm starts down while the object lifts off the landing face ``face``.
+
+        Where the next resting face tips over at a smaller tilt (by FLICK_GAP), the palm,
+        limited to ``tilt_rate``, cannot come down between the apex and that face's landing:
+        while the object lifts about its pivot the tilt follows eq. 8 with the energy it turns
+        with (see :meth:`_tipping_tilt`). Not where the tip-overs are equal (the cube: there
+        it carried too little energy over the later apexes).
+        """
+        here = tip_over_tilt(self.geometry(face, direction).phi1)
+        nxt = self.next_resting_face(face, direction)
+        return tip_over_tilt(self.geometry(nxt, direction).phi1) < here - FLICK_GAP
 
     def _cycle_tilt(
         self,

@@ -15,7 +15,13 @@ from benchmarks.epsilon_loop import calibrate_epsilon_in_loop
 from controllers import NaiveTilt, PalmExpert
 from controllers.cycle_tracking import CycleEvent, CycleTracker
 from controllers.epsilon import EpsilonCache
-from controllers.palm_policies import FLICK_SHARE, RETRY_TIP_STEP, STALL_NOISE, STALL_SPEED
+from controllers.palm_policies import (
+    FLICK_GAP,
+    FLICK_SHARE,
+    RETRY_TIP_STEP,
+    STALL_NOISE,
+    STALL_SPEED,
+)
 from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
 from palm_roll_env.prism_family import random_prism
@@ -290,3 +296,14 @@ def test_the_online_expert_refines_its_epsilon_from_the_cycles_it_sees() -> None
     assert info["is_success"]
     prior = PalmExpert(env).epsilons[0]
     assert online.epsilon(0) != prior
+
+
+def test_the_palm_starts_down_during_a_lift_only_toward_a_face_that_tips_more_easily() -> None:
+    cube = PalmExpert(gym.make("PalmRoll-v0", prism="cube", target_face=2))
+    assert not any(cube.anticipates(face, sign) for face in range(4) for sign in (1, -1))
+    family = PalmExpert(gym.make("PalmRoll-v0", prism="family:2026:13", target_face=1))
+    tips = [np.pi / 2 - family.geometry(f, 1).phi1 for f in range(family.n_faces)]
+    for face in range(family.n_faces):
+        nxt = family.next_resting_face(face, 1)
+        assert family.anticipates(face, 1) == (tips[nxt] < tips[face] - FLICK_GAP)
+    assert any(family.anticipates(face, 1) for face in range(family.n_faces))
