@@ -337,6 +337,7 @@ class TiltPolicy:
                     direction * state.palm_tilt,
                     memory["restarts"],
                     self.epsilon_estimate(memory, event.landing_face),
+                    tracker.noise_free,
                 )
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
             memory["landing_tilt"] = None
@@ -424,13 +425,15 @@ class TiltPolicy:
         tilt_now: float,
         restarts: int = 0,
         epsilon: float | None = None,
+        noise_free: bool = True,
     ) -> float:
         """The palm tilt (rad) for the cycle that starts with ``event``, as a forward roll.
 
         For a roll toward the wrist the answer is that of the mirrored cycle (see
         :meth:`geometry`); the caller flips its sign, as it flipped ``tilt_now``'s.
         ``restarts`` counts the times the episode's object stopped short and was tipped again;
-        ``epsilon`` is the landing face's present epsilon (None: the policy's fixed one).
+        ``epsilon`` is the landing face's present epsilon (None: the policy's fixed one);
+        ``noise_free`` whether the vision counts as noise-free (``CycleTracker.noise_free``).
         """
         raise NotImplementedError
 
@@ -575,18 +578,22 @@ class PalmExpert(TiltPolicy):
         tilt_now: float,
         restarts: int = 0,
         epsilon: float | None = None,
+        noise_free: bool = True,
     ) -> float:
         face = event.landing_face
         last = not event.first and face == target
         margins = self.margins
         geometry = self.geometry(face, -1 if event.backward else 1)
-        if event.first and self.flicks(face, -1 if event.backward else 1, target):
+        if event.first and noise_free and self.flicks(face, -1 if event.backward else 1, target):
             # Eq. 8 with the energy the palm's own turn gives the object: resting on the face
             # it turns with the palm at the rate limit, and when the palm stops the object
             # keeps turning about its pivot r1, with 1/2 (Ic + m d1^2) rate^2 if it kept it
             # all (counted at FLICK_SHARE). It tips over below pi/2 - phi1 (0.13-0.15 rad
             # below it for the cube) and lands with the palm flatter. Only from a palm far
-            # enough below that tilt to reach the rate limit on the way (FLICK_RUN).
+            # enough below that tilt to reach the rate limit on the way (FLICK_RUN), and only
+            # with noise-free vision: on a noisy estimate the flick's short margin tips the
+            # object too early or not at all (at 5 mm it cost the comparison grid's cube and
+            # star about a sixth of their successes).
             flick = 0.5 * (self._inertia_x + self.prism.mass * geometry.d1**2)
             flick *= FLICK_SHARE * self.tilt_rate**2
             decision = tilt_for_next_cycle(
@@ -659,6 +666,7 @@ class NaiveTilt(TiltPolicy):
         tilt_now: float,
         restarts: int = 0,
         epsilon: float | None = None,
+        noise_free: bool = True,
     ) -> float:
         if not event.first and event.landing_face == target:
             return 0.0

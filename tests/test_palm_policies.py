@@ -263,6 +263,18 @@ def test_a_one_face_roll_tips_the_cube_with_the_palms_own_turn() -> None:
     assert np.pi / 4 - 0.2 < first[2] < np.pi / 4
 
 
+def test_with_noisy_vision_the_first_tip_is_not_the_flick_but_just_past_the_tip_over() -> None:
+    # On a noisy estimate the flick's short margin tips too early or not at all: the first
+    # tip of the one-face roll goes past the cube's 45 degree tip-over instead.
+    env = gym.make(
+        "PalmRoll-v0", prism="cube", initial_face=0, target_face=1, vision_noise_std=0.005
+    )
+    policy = PalmExpert(env)
+    _episode(env, policy, seed=1)
+    first = policy.episode_log()[0]
+    assert first[1].first and first[2] > np.pi / 4
+
+
 def test_a_target_behind_the_start_is_reached_rolling_toward_the_wrist() -> None:
     # The plan rolls backward when the forward roll does not fit: from the cube's face 1 to
     # face 0 forward is three faces (120 mm), backward one.
