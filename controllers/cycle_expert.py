@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
-from controllers.palm_policies import RETRY_TIP_STEP
+from controllers.palm_policies import RETRY_TIP_STEP, goal_face
 from controllers.palm_tilt import TiltMargins, kinetic_energy, tilt_for_next_cycle
 from palm_roll_env.constants import GRAVITY
 from palm_roll_env.observation import ObservationLayout
@@ -197,9 +197,8 @@ class CycleExpert:
 
     # --- the decision ----------------------------------------------------------------------
     def _new_episode(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
-        angle = math.atan2(desired_goal[1], desired_goal[0])
-        gaps = np.abs(np.angle(np.exp(1j * (self._orientations - angle))))
-        return {"target": int(np.argmin(gaps)), "face": None, "restarts": 0, "log": []}
+        target = goal_face(self._orientations, desired_goal)
+        return {"target": target, "face": None, "restarts": 0, "log": []}
 
     def estimate(self, observation: NDArray[np.float64]) -> EstimatedState:
         """The object's state from one cycle-mode observation vector (eq. 5 for the energy)."""

@@ -40,7 +40,7 @@ from palm_roll_env.constants import GRAVITY
 from palm_roll_env.prism import CycleGeometry
 from palm_roll_env.roll_plan import RollDirection, roll_plan
 
-__all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy"]
+__all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy", "goal_face"]
 
 #: The object counts as stopped (for restarting a roll that fell short) below this estimated
 #: speed (m/s), held for STALL_TIME (s).
@@ -73,6 +73,15 @@ REST_MARGIN = 0.2
 #: face would tip the object back over its other end.
 MAX_BRAKE = 0.35
 BRAKE_MARGIN = 0.1
+
+
+def goal_face(orientations: NDArray[np.float64], desired_goal: NDArray[np.float64]) -> int:
+    """The face whose resting roll angle (``orientations``, rad) is nearest the goal's.
+
+    ``desired_goal`` is (cos a, sin a) of the target roll angle a, as the envs give it.
+    """
+    angle = math.atan2(desired_goal[1], desired_goal[0])
+    return int(np.argmin(np.abs(np.angle(np.exp(1j * (orientations - angle))))))
 
 
 class TiltPolicy:
@@ -171,11 +180,9 @@ class TiltPolicy:
     # --- per-episode memory ----------------------------------------------------------------
     def new_episode(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
         """The memory of a new episode whose goal is ``desired_goal`` (its target face)."""
-        angle = math.atan2(desired_goal[1], desired_goal[0])
-        gaps = np.abs(np.angle(np.exp(1j * (self._orientations - angle))))
         return {
             "tracker": CycleTracker(self.prior, self.dt, self.velocity_window),
-            "target": int(np.argmin(gaps)),
+            "target": goal_face(self._orientations, desired_goal),
             "direction": None,
             "theta": 0.0,
             "stalled": 0.0,
