@@ -92,12 +92,13 @@ def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -
             if landed is None and policy.phase() == "settle" and not info["dropped"]:
                 landed = _true_com_hand(env)
             break
-    memory = policy._memory[0]
-    path = memory["transport"]
+    episode = policy.episode(0)
+    path = None if episode is None else episode.transport
+    cause = None if episode is None else episode.released_by
     result = Landing(
         com_hand=landed,
         spot=tuple(float(v) for v in policy.drop_spot),  # type: ignore[arg-type]
-        released_by=memory["released_by"],
+        released_by=None if cause is None else cause.value,
         path_length=0.0 if path is None else path.length,
         success=bool(info["is_success"]),
     )

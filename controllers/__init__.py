@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
 from controllers.epsilon import PAPER_EPSILON, EpsilonModel, impact_epsilon
+from controllers.expert_config import ExpertConfig
 from controllers.palm_policies import NaiveTilt, PalmExpert, TiltPolicy
 from controllers.palm_tilt import TiltDecision, TiltMargins, tilt_for_next_cycle
 
@@ -21,6 +22,7 @@ __all__ = [
     "CycleEvent",
     "CycleTracker",
     "EpsilonModel",
+    "ExpertConfig",
     "ExpertPolicy",
     "NaiveTilt",
     "ObjectState",

@@ -1,97 +1,59 @@
 """The paper's whole controller as one scripted policy: grasp, turn, release, roll, correct.
 
-:class:`ExpertPolicy` is a state machine over the phases of Section V and IV:
+:class:`ExpertPolicy` picks a prism off the table with the palm-down hand, turns palm-up,
+drops the object on the palm and rolls it to the target face with the palm expert's tilt,
+the fingers correcting its overshoot and deviation (paper Sections IV and V). It is a state
+machine over the :class:`Phase` members, in this order:
 
-``yaw`` (turn the palm-down hand so that its x-axis runs along the object's joining edges),
-``approach`` (the open pre-grasp above the planned hand pose), ``descend``, ``close``,
-``lift``, ``turn`` (180 degrees about the forearm to palm-up), ``transport`` (carry the
-object toward the drop location, :mod:`controllers.transport`: eq. 9's desired position
-``u_bar`` moves along a straight hand-frame path to the drop spot's (x, z) at the holding
-height, the finger joint references follow the path's inverse kinematics and eqs. 9-12's
-contact forces are the correction on top; eq. 10 turns the face the object will land on
-toward the palm; meanwhile the palm tilts fingertips-up; the fingers release as soon as the
-object's predicted landing is within TRANSPORT_DROP_TOLERANCE of the drop spot, or after
-TRANSPORT_TIMEOUT), ``release`` (straighten the four fingers at once and swing the thumb's
-base THJ5 out of the way, the fingers' side joints J4 staying where they are, while the hand
-slides along its palm plane by what the transport left over, and levels the palm unless the
-held object is turned toward the next face, :meth:`ExpertPolicy._keep_tilt`), ``settle``
-(the palm levels again) and ``roll`` (the palm expert's tilt each contact cycle, with the finger
-corrections). On PalmRoll-v0 it starts at ``roll``; in PalmRoll-v0's default
-``action_mode="tilt"`` (a one-number action) it acts through ``env.unwrapped.tilt_action``:
-the palm expert's tilt alone, without the finger corrections, which that mode cannot command.
+1. ``YAW`` -- the palm-down hand turns so that its x-axis runs along the object's joining
+   edges; the object's corners are averaged meanwhile and the grasp is planned from them
+   (:func:`controllers.grasp.plan_grasp`: the thumb on one face, the middle and ring
+   fingers on the opposing one).
+2. ``APPROACH`` (the open pre-grasp above the planned pose), ``DESCEND``, ``CLOSE`` (the
+   fingers close on the faces and the holding torques of eqs. 9-12 ramp up), ``LIFT``,
+   ``TURN`` (180 degrees about the forearm, to palm-up).
+3. ``TRANSPORT`` -- eq. 9's desired centre of mass moves along a hand-frame path toward the
+   drop spot (:mod:`controllers.transport`), eq. 10 turns the face the object will land on
+   toward the palm, and the palm tilts fingertips-up; the fingers release the object as soon
+   as its predicted landing is within the config's ``drop_tolerance`` of the drop spot, or
+   after the time-out.
+4. ``RELEASE`` -- the four fingers straighten at once and the thumb's base swings away while
+   the hand slides along its palm plane by what the transport left over; the palm levels
+   during the fall unless the held object is turned toward the next face
+   (:meth:`ExpertPolicy.keeps_tilt`).
+5. ``SETTLE`` -- the palm levels until the object rests on it.
+6. ``ROLL`` -- the palm expert's tilt each contact cycle
+   (:class:`controllers.palm_policies.PalmExpert`), with the finger corrections
+   (:mod:`controllers.finger_corrections`) until the object rests on the target face.
 
-What the transport learned (GraspRoll-v0, face 0 to 2; ``palm-roll-bench landing``):
-
-* The fingers cannot carry the object: the grasp holds it with the middle and ring fingers'
-  side joints MFJ4/RFJ4 and the thumb's THJ4 at their limits, and the Shadow thumb's tip does
-  not reach below hand z ~ 2 cm, so the path ends after 0-2 mm. The object is held over the
-  knuckles (hand z ~ 5.5 cm) whatever the drop spot.
-* What moves the landing is the palm tilt (fingertips up, at most GRASP_DROP_TILT: about
-  1 cm) and a slide of the hand toward its fingertips during the release (the released object
-  falls straight down and lands further back; at most RELEASE_SLIDE_MAX, about 2.4 cm). The
-  landing is within about 1-2.5 cm of the default drop spot (0, 2 cm), mostly across the palm
-  (toward the thumb); along the rolling direction within about 1 cm.
-* Levelling the palm during the fall instead of after the landing let the star (held turned
-  about 30 deg in the grasp) land on the next face (smooth star 0.1 kg 4/5, 1 kg with noise
-  3/5); keeping the tilt through the landing tipped the rough, end-tilted trapezoid of Fig. 8
-  (held about +5 deg turned) back onto its leg, face 1, from where the palm expert rolled it
-  back and forth past the target until the time limit (Fig. 8 trapezoid 4/40). Which one is
-  observable before the release: the held target face's turn about hand x past lying flat
-  (:meth:`ExpertPolicy.held_deviation`, from the filtered vision estimate; the star reads
-  about +35 deg, next to the apex with the next face; measured on the true state the Fig. 8
-  trapezoid is turned +4 to +8 deg, the 1 kg cube -15 to -3). The tilt turns a face turned
-  toward the next face back onto the target, and tips one held flat or turned back onto the
-  face before it; it is kept through the landing only beyond KEEP_TILT_DEVIATION (15 deg)
-  toward the next face, and the palm levels during the fall otherwise (20 seeds: Fig. 8
-  trapezoid 40/40 on and off, every star cell 20/20 as before). The turn is measured from
-  the target face, not the nearest one: the star's estimate lies within a degree of the
-  apex and the nearest face flips between seeds.
-* The Fig. 8 1 kg cube does not tip back: on the rough faces it turns about the grasp's
-  pinch axis (hand z) during the turn, 25-40 deg in the 15 of 20 seeds that fail (about
-  22 deg in two that succeed; grip force 12, 20 or 30 N the same), falls onto the edge of an
-  end face, and comes to rest standing on that end face, which no palm tilt about hand x
-  rolls (the tracker's resting face then flickers). That is the grasp, not the release, and
-  is left as it is.
-* The landing face is fixed by the grasp: after the turn the face that was on top on the
-  table faces the palm (face 2 from face 0 on the cube), so a roll follows the drop only when
-  it tips the object or the target face is another.
-
-What the release learned from rendered episodes (cube, 0.1 and 1 kg):
-
-* Opening every joint slowly swept the thumb across the palm and pushed a light object off
-  the hand; the thumb therefore stays put.
-* Opening the side joints J4 of the splayed middle and ring fingers swept them under the
-  object and tipped it over sideways; they stay put too.
-* Lowering the held object toward the palm by finger inverse kinematics lost the ring finger's
-  contact and tilted the object; a quick release from the transport height (about 4 cm) lets
-  the fingers straighten before the object lands, so it lands flat on the palm.
-* A grasp at the faces' middles held the object about 1 cm above its centre of mass (palm-down)
-  and a 1 kg cube swung about the grasp axis while the hand turned; the contacts are aimed
-  GRASP_DEPTH deeper. At 12 mm the 1 kg trapezoid (held on its legs, which narrow toward the
-  palm) lost the ring finger's contact in the lift, turned about the middle finger-thumb line
-  and fell out during the turn (0/20); 25 mm holds it (10/10 in a 10-seed sweep of 0, 12, 20,
-  25, 30, 35 mm).
-* With 5 mm vision noise a grasp planned from one reading missed the cube by millimetres; the
-  plan uses the corners averaged over the ``yaw`` phase (the object lies still meanwhile) and
-  the holding forces the corners filtered in the palm frame
-  (:mod:`controllers.vision_filter`).
+Each phase has one handler method: it reads the observation and the episode's state
+(:class:`ExpertEpisode`), returns the joint targets to command and the next phase
+(:class:`PhaseStep`), and :meth:`ExpertPolicy.decide` calls the one of the present phase.
+The tuning is :class:`controllers.expert_config.ExpertConfig`. On PalmRoll-v0 the episode
+starts at ``ROLL``; in PalmRoll-v0's default ``action_mode="tilt"`` (a one-number action) it
+acts through ``env.unwrapped.tilt_action``: the palm expert's tilt alone, without the finger
+corrections, which that mode cannot command. What the tuning came from:
+``docs/notes/full_expert.md``.
 
 It follows stable-baselines3's ``predict`` contract on single or batched observations, reads
-only the observations and ``env.unwrapped.prior`` (plus the control period and, on PalmRoll,
-the action map ``tilt_action``), and acts through the full-mode action (or, in tilt mode,
-the tilt action).
+only the observations and ``env.unwrapped.prior`` (plus the control period, the drop spot
+argument and, on PalmRoll, the action map ``tilt_action``), and acts through the full-mode
+action (or, in tilt mode, the tilt action).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
     PUSH_ANGLE,
     correction_finger,
@@ -110,56 +72,137 @@ from controllers.transport import (
     release_slide,
 )
 from controllers.vision_filter import CornerAverage, HeldCorners
-from palm_roll_env.constants import (
-    ARM_JOINTS,
-    GRASP_DEPTH,
-    GRASP_DROP_SPOT,
-    GRASP_DROP_TILT,
-    GRASP_THUMB_RELEASE,
-    GRAVITY,
-    HAND_JOINTS,
-    HELD_GAIN,
-    TRANSPORT_DROP_TOLERANCE,
-    TRANSPORT_SPEED,
-    TRANSPORT_TIMEOUT,
-)
+from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import estimate_pose
 
-__all__ = ["ExpertPolicy"]
+__all__ = ["ExpertEpisode", "ExpertPolicy", "Phase", "PhaseStep", "ReleaseCause"]
 
 FloatArray = NDArray[np.float64]
+Joints = dict[str, float]
 
 _ARM = {j: i for i, j in enumerate(ARM_JOINTS)}
-#: Durations (s) of the scripted phases.
-PHASE_TIME = {
-    "yaw": 0.6,
-    "approach": 0.8,
-    "descend": 0.6,
-    "close": 0.5,
-    "lift": 0.8,
-    "turn": 1.6,
-    "transport": 0.4,
-    "release": 0.1,
-    "level": 0.3,
-}
-#: Height (m) of the pre-grasp above the grasp pose, and of the lift.
-APPROACH_HEIGHT = 0.04
-LIFT_HEIGHT = 0.10
-#: The object is settled on the palm below this estimated speed (m/s) for SETTLE_TIME (s).
-SETTLE_SPEED = 0.01
-SETTLE_TIME = 0.3
-#: Time (s) the object must rest on the target face before the finger corrections stop.
-SETTLED_TIME = 0.1
-#: The palm keeps its drop tilt through the landing only when the held object's target face
-#: is turned more than this (rad) toward the next face (ExpertPolicy._keep_tilt).
-KEEP_TILT_DEVIATION = math.radians(15.0)
+#: The four fingers' flexion joints J1-J3, straightened at the release.
+_FINGER_FLEXION = tuple(
+    j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123"
+)
+
+
+class Phase(str, Enum):
+    """The phases of the full expert, in the order they run (module docstring)."""
+
+    YAW = "yaw"
+    APPROACH = "approach"
+    DESCEND = "descend"
+    CLOSE = "close"
+    LIFT = "lift"
+    TURN = "turn"
+    TRANSPORT = "transport"
+    RELEASE = "release"
+    SETTLE = "settle"
+    ROLL = "roll"
+
+
+class ReleaseCause(str, Enum):
+    """Why the transport released the object."""
+
+    #: The predicted landing was within the config's ``drop_tolerance`` of the drop spot.
+    REACHED = "reached"
+    #: The transport's time-out; the hand slides during the release to make up the rest.
+    TIMEOUT = "timeout"
+
+
+@dataclass
+class ExpertEpisode:
+    """The state of one episode of :class:`ExpertPolicy` (hand frame: shared/DESIGN.md).
+
+    Attributes:
+        phase: The present phase.
+        t: Time (s) since the present phase began.
+        start: Joint targets (arm-mount and hand joint names, rad or m) at the present
+            phase's start: the scripted phases blend from them.
+        targets: The joint targets commanded last.
+        goal: The episode's desired goal (the target face's (cos, sin)).
+        palm: The palm expert's episode memory (:meth:`PalmExpert.new_episode`); renewed
+            when the object has settled on the palm.
+        table: Running mean of the corners of the object on the table (``YAW``).
+        held: Filter of the held object's corners in the palm frame.
+        plan: The grasp, planned at the end of ``YAW``.
+        held_corners: Hand-frame filtered corners of the held object (last grip step).
+        held_com: Hand-frame centre of mass of the held object (last grip step).
+        held_rot: The held object's orientation in the palm frame (last grip step).
+        transport: The transport path, planned at the first ``TRANSPORT`` step.
+        drop_tilt: Palm tilt (rad) of the transport (negative raises the fingertips).
+        landing: Predicted hand (x, z) landing of the held object (last transport step).
+        released_by: Why the transport released the object (None before).
+        slide: Hand-frame slide (m) of the hand during the release.
+        keep_tilt: Whether the palm keeps its drop tilt through the landing.
+        rest: Time (s) the dropped object has been seen still in ``SETTLE``.
+        last_com: Estimated object position at the previous ``SETTLE`` step.
+        bend: Overshoot bend (rad) of the four fingers' J3 while rolling.
+        push: The finger pushing against a deviation while rolling (None: none).
+        still: Time (s) the object has rested on the target face while rolling.
+        settled_at: The palm expert's cycle count when the object was judged settled on the
+            target face (the corrections stay off until another cycle starts); None before.
+    """
+
+    phase: Phase
+    start: Joints
+    goal: FloatArray
+    palm: dict[str, Any]
+    t: float = 0.0
+    targets: Joints = field(default_factory=dict)
+    table: CornerAverage = field(default_factory=CornerAverage)
+    held: HeldCorners = field(default_factory=HeldCorners)
+    plan: GraspPlan | None = None
+    held_corners: FloatArray | None = None
+    held_com: FloatArray | None = None
+    held_rot: FloatArray | None = None
+    transport: TransportPath | None = None
+    drop_tilt: float = 0.0
+    landing: FloatArray | None = None
+    released_by: ReleaseCause | None = None
+    slide: FloatArray = field(default_factory=lambda: np.zeros(3))
+    keep_tilt: bool = True
+    rest: float = 0.0
+    last_com: FloatArray | None = None
+    bend: float = 0.0
+    push: str | None = None
+    still: float = 0.0
+    settled_at: int | None = None
+
+    def enter(self, phase: Phase, start: Mapping[str, float]) -> None:
+        """Begin ``phase`` at time 0, its blends starting from the joint targets ``start``."""
+        self.phase = phase
+        self.t = 0.0
+        self.start = dict(start)
+
+
+@dataclass(frozen=True)
+class PhaseStep:
+    """What a phase handler decides for one control step.
+
+    Attributes:
+        targets: Joint targets to command now (every arm-mount and hand joint).
+        next_phase: The phase the next step runs; None stays in the present one.
+        next_start: Joint targets the next phase's blends start from (None: ``targets``);
+            the gripping phases start the next one from their targets without the holding
+            torques' offsets.
+    """
+
+    targets: Joints
+    next_phase: Phase | None = None
+    next_start: Joints | None = None
 
 
 def _smooth(s: float) -> float:
     """Smooth 0..1 ramp (cubic)."""
     s = min(max(s, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
+
+
+def _blend(a: Mapping[str, float], b: Mapping[str, float], s: float) -> Joints:
+    return {k: a[k] + s * (b.get(k, a[k]) - a[k]) for k in a}
 
 
 class ExpertPolicy:
@@ -172,7 +215,13 @@ class ExpertPolicy:
         corrections: Whether the fingers correct overshoot and deviation while rolling
             (full action mode only).
         epsilon: Impact coefficient model of the palm expert (see PalmExpert).
-        grip_force: Grip force (N) of the holding torques of eqs. 9-12 while grasped.
+        grip_force: Force scale (N) of the grasp's squeeze while the object is held
+            (``CLOSE`` to ``TRANSPORT``): the ``grip`` of
+            :func:`controllers.grasp.holding_torques`, the weight eq. 11 gives to contact
+            forces along the contact normals on top of the wrench that carries the object
+            (eqs. 9-10 plus its weight); it ramps from 0 during ``CLOSE``. Measured on the
+            1 kg cube of Fig. 8, 12, 20 and 30 N held alike (``docs/notes/full_expert.md``).
+        config: The expert's tuning (default :data:`DEFAULT_EXPERT_CONFIG`).
 
     Raises:
         ValueError: The environment's action is neither the full action (one entry per
@@ -185,8 +234,10 @@ class ExpertPolicy:
         corrections: bool = True,
         epsilon: str | float | Sequence[float] = "online",
         grip_force: float = 12.0,
+        config: ExpertConfig = DEFAULT_EXPERT_CONFIG,
     ) -> None:
         base = env.unwrapped
+        self.config = config
         self.prior = base.prior
         self.prism = self.prior.prism
         #: Object-frame outward normals of the faces (rolling order).
@@ -198,9 +249,9 @@ class ExpertPolicy:
         self.palm = PalmExpert(env, epsilon=epsilon)
         self.grip_force = grip_force
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
-        self._memory: list[dict[str, Any] | None] = []
+        self._episodes: list[ExpertEpisode | None] = []
         spot = getattr(base, "drop_spot", None)
-        self.drop_spot = tuple(GRASP_DROP_SPOT if spot is None else spot)
+        self.drop_spot = tuple(config.drop_spot if spot is None else spot)
         shape = tuple(base.action_space.shape or ())
         n_full = len(self.kin.ctrl_mid)
         if shape not in ((n_full,), (1,)):
@@ -211,6 +262,18 @@ class ExpertPolicy:
         #: Tilt mode: the one-number action of ``env.unwrapped.tilt_action``; roll only.
         self._tilt_only = shape == (1,)
         self._tilt_action = base.tilt_action if self._tilt_only else None
+        self._handlers: dict[Phase, Callable[[ExpertEpisode, FloatArray], PhaseStep]] = {
+            Phase.YAW: self._yaw,
+            Phase.APPROACH: self._approach,
+            Phase.DESCEND: self._descend,
+            Phase.CLOSE: self._close,
+            Phase.LIFT: self._lift,
+            Phase.TURN: self._turn,
+            Phase.TRANSPORT: self._transport,
+            Phase.RELEASE: self._release,
+            Phase.SETTLE: self._settle,
+            Phase.ROLL: self._roll,
+        }
 
     # --- the SB3 contract ------------------------------------------------------------------
     def predict(
@@ -226,201 +289,269 @@ class ExpertPolicy:
         single = obs.ndim == 1
         obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
         n = len(obs)
-        if len(self._memory) != n:
-            self._memory = [None] * n
+        if len(self._episodes) != n:
+            self._episodes = [None] * n
         starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
         width = 1 if self._tilt_only else len(self.kin.ctrl_mid)
         actions = np.empty((n, width), dtype=np.float32)
         for i in range(n):
-            if starts.reshape(-1)[i] or self._memory[i] is None:
-                self._memory[i] = self._new_memory(obs[i], goals[i])
+            episode = self._episodes[i]
+            if starts.reshape(-1)[i] or episode is None:
+                episode = self._episodes[i] = self.new_episode(obs[i], goals[i])
             if self._tilt_only:
-                actions[i] = self._tilt_act(self._memory[i], obs[i])
+                actions[i] = self._tilt_act(episode, obs[i])
             else:
-                actions[i] = self._act(self._memory[i], obs[i])
+                actions[i] = self._act(episode, obs[i])
         return (actions[0] if single else actions), None
 
     def reset(self) -> None:
         """Forget every episode."""
-        self._memory = []
+        self._episodes = []
 
-    def phase(self, index: int = 0) -> str | None:
-        """The present phase of environment ``index``."""
-        if index >= len(self._memory) or self._memory[index] is None:
-            return None
-        return str(self._memory[index]["phase"])
+    def episode(self, index: int = 0) -> ExpertEpisode | None:
+        """The state of the episode of environment ``index`` (None before its first step)."""
+        return self._episodes[index] if index < len(self._episodes) else None
 
-    # --- memory ----------------------------------------------------------------------------
-    def _new_memory(self, obs: FloatArray, goal: FloatArray) -> dict[str, Any]:
+    def phase(self, index: int = 0) -> Phase | None:
+        """The present phase of environment ``index`` (None before its first step)."""
+        episode = self.episode(index)
+        return None if episode is None else episode.phase
+
+    def new_episode(self, observation: FloatArray, goal: FloatArray) -> ExpertEpisode:
+        """The state of a new episode starting at ``observation`` (one, not a batch), whose
+        desired goal is ``goal``: ``YAW`` on the palm-down hand (GraspRoll), ``ROLL`` on the
+        palm-up one (PalmRoll)."""
         blocks = self.layout.blocks
-        arm = obs[blocks["arm_qpos"]].copy()
-        hand = obs[blocks["hand_qpos"]].copy()
+        arm = observation[blocks["arm_qpos"]].copy()
+        hand = observation[blocks["hand_qpos"]].copy()
         joints = dict(zip(ARM_JOINTS, arm.tolist(), strict=True))
         joints.update(zip(HAND_JOINTS, hand.tolist(), strict=True))
-        return {
-            # Palm-down at the start (mount roll near pi): GraspRoll; palm-up: PalmRoll.
-            "phase": "yaw" if abs(arm[_ARM["mount_roll"]]) > 0.5 * math.pi else "roll",
-            "t": 0.0,
-            "start_arm": arm,
-            "from": joints,
-            "plan": None,
-            "palm": self.palm.new_episode(goal),
-            "goal": goal.copy(),
-            "rest": 0.0,
-            "last_com": None,
-            "hold": joints,
-            "bend": 0.0,
-            "push": None,
-            "table": CornerAverage(),
-            "held": HeldCorners(HELD_GAIN),
-            "held_hand": None,
-            "transport": None,
-            "drop_tilt": 0.0,
-            "landing": None,
-            "released_by": None,
-            "slide": np.zeros(3),
-            "held_rot": None,
-            "keep_tilt": True,
-        }
+        palm_down = abs(arm[_ARM["mount_roll"]]) > 0.5 * math.pi
+        return ExpertEpisode(
+            phase=Phase.YAW if palm_down else Phase.ROLL,
+            start=joints,
+            targets=dict(joints),
+            goal=goal.copy(),
+            palm=self.palm.new_episode(goal),
+            held=HeldCorners(self.config.held_gain),
+        )
 
-    def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return estimate_pose(self.prior.tracked_corners, self.layout.vision(obs))
+    # --- the state machine -----------------------------------------------------------------
+    def decide(self, episode: ExpertEpisode, observation: FloatArray) -> PhaseStep:
+        """The step of the present phase's handler: its joint targets and the next phase.
 
-    def _next(self, memory: dict[str, Any], phase: str, joints: dict[str, float]) -> None:
-        memory["phase"] = phase
-        memory["t"] = 0.0
-        memory["from"] = dict(joints)
+        It updates what the phase keeps in ``episode`` (the grasp plan, the filters, the
+        transport, ...) but neither advances its clock nor enters the next phase
+        (:meth:`predict` does both).
+        """
+        return self._handlers[episode.phase](episode, observation)
 
-    def _tilt_act(self, memory: dict[str, Any], obs: FloatArray) -> NDArray[np.float32]:
+    def _act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
+        episode.t += self.dt
+        step = self.decide(episode, obs)
+        if step.next_phase is not None:
+            start = step.targets if step.next_start is None else step.next_start
+            episode.enter(step.next_phase, start)
+        episode.targets = step.targets
+        return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(step.targets))
+
+    def _tilt_act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
         """Tilt mode: the palm expert's tilt as the one-number action (the fingers hold)."""
-        if memory["phase"] != "roll":
+        if episode.phase is not Phase.ROLL:
             raise ValueError(
                 "ExpertPolicy in action_mode='tilt' can only roll an object on the palm-up "
                 "hand (PalmRoll-v0); the grasp needs action_mode='full'"
             )
-        memory["t"] += self.dt
-        return self._tilt_action(self.palm.tilt(memory["palm"], obs))  # type: ignore[misc]
+        episode.t += self.dt
+        return self._tilt_action(self.palm.tilt(episode.palm, obs))  # type: ignore[misc]
 
-    # --- the state machine -----------------------------------------------------------------
-    def _act(self, memory: dict[str, Any], obs: FloatArray) -> NDArray[np.float32]:
-        memory["t"] += self.dt
-        phase = memory["phase"]
-        t = memory["t"]
-        start = memory["from"]
-        target = dict(start)
-        if phase == "yaw":
-            target["mount_yaw"] = math.pi
-            s = _smooth(t / PHASE_TIME["yaw"])
-            target = _blend(start, target, s)
-            # The object rests on the table meanwhile: average its corners for the plan.
-            memory["table"].add(self.layout.vision(obs))
-            if t >= PHASE_TIME["yaw"]:
-                corners = memory["table"].mean()
-                pos, rot = estimate_pose(self.prior.tracked_corners, corners)
-                arm = np.array([target[j] for j in ARM_JOINTS])
-                plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=GRASP_DEPTH)
-                memory["plan"] = plan
-                self._next(memory, "approach", target)
-        elif phase in ("approach", "descend", "close"):
-            plan: GraspPlan = memory["plan"]
-            goal = dict(plan.open_joints) if phase != "close" else dict(plan.joints)
-            if phase == "approach":
-                goal["mount_z"] += APPROACH_HEIGHT
-            goal_full = {**start, **goal}
-            target = _blend(start, goal_full, _smooth(t / PHASE_TIME[phase]))
-            if t >= PHASE_TIME[phase]:
-                nxt = {"approach": "descend", "descend": "close", "close": "lift"}[phase]
-                self._next(memory, nxt, target)
-        elif phase == "lift":
-            goal = dict(start)
-            goal["mount_z"] += LIFT_HEIGHT
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["lift"]))
-            if t >= PHASE_TIME["lift"]:
-                self._next(memory, "turn", target)
-        elif phase == "turn":
-            goal = dict(start)
-            goal["mount_roll"] = 0.0
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["turn"]))
-            if t >= PHASE_TIME["turn"]:
-                self._next(memory, "transport", target)
-        elif phase == "transport":
-            if memory["transport"] is None:
-                self._plan_transport(memory, obs, start)
-            path: TransportPath = memory["transport"]
-            goal = dict(start)
-            goal["mount_tilt"] = memory["drop_tilt"]
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["transport"]))
-            target.update(path.joints_at(self._path_length(t)))
-        elif phase == "release":
-            goal = dict(start)
-            for j in HAND_JOINTS:
-                if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123":
-                    goal[j] = 0.0
-            goal["THJ5"] = GRASP_THUMB_RELEASE
-            # The hand slides along its palm plane meanwhile (controllers.transport.
-            # release_slide); the palm keeps its tilt until the object has landed when the tilt
-            # turns the landing face toward the palm (_keep_tilt), else it levels meanwhile.
-            if not memory["keep_tilt"]:
-                goal["mount_tilt"] = 0.0
-            for j, d in zip(("mount_x", "mount_y", "mount_z"), memory["slide"], strict=True):
-                goal[j] = start[j] + float(d)
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["release"]))
-            if t >= PHASE_TIME["release"]:
-                self._next(memory, "settle", target)
-        elif phase == "settle":
-            # The palm levels again (if it kept its tilt through the landing): tilted
-            # fingertips-up, it tipped a landed trapezoid back onto its leg (face 1), from where
-            # the roll overshot the target face.
-            goal = dict(start)
+    def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return estimate_pose(self.prior.tracked_corners, self.layout.vision(obs))
+
+    def _yaw(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Turn the palm-down hand about the vertical; at the end plan the grasp from the
+        corners averaged meanwhile (the object rests on the table)."""
+        goal = {**ep.start, "mount_yaw": math.pi}
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.yaw_time))
+        ep.table.add(self.layout.vision(obs))
+        if ep.t < self.config.yaw_time:
+            return PhaseStep(target)
+        pos, rot = estimate_pose(self.prior.tracked_corners, ep.table.mean())
+        arm = np.array([target[j] for j in ARM_JOINTS])
+        ep.plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=self.config.grasp_depth)
+        return PhaseStep(target, Phase.APPROACH)
+
+    def _toward_grasp(self, ep: ExpertEpisode, goal: Mapping[str, float], time: float) -> Joints:
+        """The blend from the phase's start to the hand pose ``goal`` over ``time`` (s)."""
+        return _blend(ep.start, {**ep.start, **goal}, _smooth(ep.t / time))
+
+    def _planned(self, ep: ExpertEpisode) -> GraspPlan:
+        if ep.plan is None:
+            raise ValueError(f"phase {ep.phase.value!r} needs the grasp plan of the yaw phase")
+        return ep.plan
+
+    def _approach(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Move to the open pre-grasp, ``approach_height`` above the planned pose."""
+        goal = dict(self._planned(ep).open_joints)
+        goal["mount_z"] += self.config.approach_height
+        target = self._toward_grasp(ep, goal, self.config.approach_time)
+        done = ep.t >= self.config.approach_time
+        return PhaseStep(target, Phase.DESCEND if done else None)
+
+    def _descend(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Lower the open hand onto the planned pose."""
+        target = self._toward_grasp(ep, self._planned(ep).open_joints, self.config.descend_time)
+        done = ep.t >= self.config.descend_time
+        return PhaseStep(target, Phase.CLOSE if done else None)
+
+    def _close(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Close the fingers onto the faces, the holding torques ramping up meanwhile."""
+        time = self.config.close_time
+        target = self._toward_grasp(ep, self._planned(ep).joints, time)
+        gripped = self._grip(ep, obs, target, _smooth(ep.t / time))
+        return PhaseStep(gripped, Phase.LIFT if ep.t >= time else None, target)
+
+    def _lift(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Lift the held object ``lift_height`` off the table."""
+        goal = {**ep.start, "mount_z": ep.start["mount_z"] + self.config.lift_height}
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.lift_time))
+        done = ep.t >= self.config.lift_time
+        return PhaseStep(self._grip(ep, obs, target, 1.0), Phase.TURN if done else None, target)
+
+    def _turn(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Turn the hand palm-up (mount roll to 0) holding the object."""
+        goal = {**ep.start, "mount_roll": 0.0}
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.turn_time))
+        done = ep.t >= self.config.turn_time
+        return PhaseStep(
+            self._grip(ep, obs, target, 1.0), Phase.TRANSPORT if done else None, target
+        )
+
+    def _transport(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Carry the object along the transport path (planned at the first step) while the
+        palm tilts to the drop tilt; release at the drop location or the time-out."""
+        path = self._plan_transport(ep, obs) if ep.transport is None else ep.transport
+        goal = {**ep.start, "mount_tilt": ep.drop_tilt}
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.transport_time))
+        length = self._path_length(ep.t)
+        target.update(path.joints_at(length))
+        gripped = self._grip(ep, obs, target, 1.0, path.com_at(length))
+        if not self._release_now(ep, obs, path):
+            return PhaseStep(gripped)
+        ep.keep_tilt = self.keeps_tilt(ep)
+        return PhaseStep(gripped, Phase.RELEASE, target)
+
+    def _release(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Straighten the four fingers at once and swing the thumb's base away, the side
+        joints J4 staying put, while the hand slides along its palm plane by the release
+        slide; the palm levels meanwhile unless it keeps its tilt (:meth:`keeps_tilt`)."""
+        goal = dict(ep.start)
+        for j in _FINGER_FLEXION:
+            goal[j] = 0.0
+        goal["THJ5"] = self.config.thumb_release
+        if not ep.keep_tilt:
             goal["mount_tilt"] = 0.0
-            target = _blend(start, goal, _smooth(t / PHASE_TIME["level"]))
-            pos, _ = self._object_pose(obs)
-            last = memory["last_com"]
-            memory["last_com"] = pos
-            speed = 0.0 if last is None else float(np.linalg.norm(pos - last)) / self.dt
-            memory["rest"] = memory["rest"] + self.dt if speed < SETTLE_SPEED else 0.0
-            if memory["rest"] >= SETTLE_TIME or t > 3.0:
-                memory["palm"] = self.palm.new_episode(memory["goal"])
-                self._next(memory, "roll", target)
-        if phase in ("close", "lift", "turn", "transport"):
-            scale = _smooth(t / PHASE_TIME["close"]) if phase == "close" else 1.0
-            desired = None
-            if phase == "transport":
-                desired = memory["transport"].com_at(self._path_length(t))
-            hold = dict(target)
-            target = self._grip(memory, obs, target, scale, desired)
-            if phase == "transport" and self._release_now(memory, obs, t):
-                memory["keep_tilt"] = self._keep_tilt(memory)
-                self._next(memory, "release", hold)
-        if phase == "roll":
-            target = self._roll(memory, obs, start)
-        memory["hold"] = target
-        return self.kin.action_from_ctrl(self.kin.ctrl_from_joints(target))
+        for j, d in zip(("mount_x", "mount_y", "mount_z"), ep.slide, strict=True):
+            goal[j] = ep.start[j] + float(d)
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.release_time))
+        done = ep.t >= self.config.release_time
+        return PhaseStep(target, Phase.SETTLE if done else None)
 
+    def _settle(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Level the palm (if it kept its tilt through the landing) until the object has been
+        still for ``settle_time`` (or ``settle_timeout``); then the palm expert starts anew.
+
+        Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg (face 1),
+        from where the roll overshot the target face.
+        """
+        cfg = self.config
+        goal = {**ep.start, "mount_tilt": 0.0}
+        target = _blend(ep.start, goal, _smooth(ep.t / cfg.level_time))
+        pos, _ = self._object_pose(obs)
+        last, ep.last_com = ep.last_com, pos
+        speed = 0.0 if last is None else float(np.linalg.norm(pos - last)) / self.dt
+        ep.rest = ep.rest + self.dt if speed < cfg.settle_speed else 0.0
+        if ep.rest < cfg.settle_time and ep.t <= cfg.settle_timeout:
+            return PhaseStep(target)
+        ep.palm = self.palm.new_episode(ep.goal)
+        return PhaseStep(target, Phase.ROLL)
+
+    def _roll(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """The palm expert's tilt; the finger corrections (overshoot bend, deviation push)
+        until the object rests on the target face."""
+        palm = ep.palm
+        target = dict(ep.start)
+        target["mount_tilt"] = self.palm.tilt(palm, obs)
+        if not self.corrections:
+            return PhaseStep(target)
+        tracker = palm["tracker"]
+        if self._settled(ep, tracker, palm["target"]):
+            # On the target face and still: the corrections are over. Bent or pushing fingers
+            # would keep touching the object (it would count as held, never as resting).
+            ep.bend = 0.0
+            ep.push = None
+            return PhaseStep(target)
+        log = palm["log"]
+        if log:
+            _, event, theta = log[-1]
+            face = event.landing_face
+            last = not event.first and not event.backward and face == palm["target"]
+            # Overshoot: eqs. 1-3 at the stopping tilt still carry the object over the next
+            # apex (E1 > 0). The bend answers the cycle under way: a restart or a new cycle
+            # straightens the fingers again (bent, they wall the object in).
+            carried = -math.inf
+            if last:
+                prism = self.palm.prism
+                carried = energy_after_cycle(
+                    max(event.energy, 0.0),
+                    prism.cycle_geometry(face),
+                    theta,
+                    self.palm.epsilon_estimate(palm, face),
+                    prism.mass,
+                    GRAVITY,
+                )
+            ep.bend = overshoot_bend(carried, last)
+        for f in ("FF", "MF", "RF", "LF"):
+            target[f"{f}J3"] = ep.start.get(f"{f}J3", 0.0) + ep.bend
+        state = tracker.state
+        if state is not None:
+            rot_in_hand = state.palm_rot.T @ state.rot
+            corners = (
+                state.palm_rot.T @ (self.layout.vision(obs) - obs[self.layout.blocks["palm_pos"]]).T
+            ).T
+            choice = correction_finger(deviation_about_y(rot_in_hand), corners)
+            if choice is not None:
+                finger, _ = choice
+                target[f"{finger}J3"] = target[f"{finger}J3"] + PUSH_ANGLE
+                ep.push = finger
+        return PhaseStep(target)
+
+    # --- holding, transport and release ----------------------------------------------------
     def _grip(
         self,
-        memory: dict[str, Any],
+        ep: ExpertEpisode,
         obs: FloatArray,
-        target: dict[str, float],
+        target: Joints,
         scale: float,
         com_desired_hand: FloatArray | None = None,
-    ) -> dict[str, float]:
+    ) -> Joints:
         """Add the holding torques of eqs. 9-12 to the finger targets: ctrl = q + tau / kp.
 
-        ``com_desired_hand`` is eq. 9's desired position ``u_bar`` in the hand frame (the
-        transport path's point); None holds the object where it is (``u_bar = u``). While
-        transporting, eq. 10's desired direction is the palm's inward normal and ``v`` the
-        outward normal of the face the object will land on (it should land flat).
+        ``scale`` multiplies ``grip_force``. ``com_desired_hand`` is eq. 9's desired position
+        ``u_bar`` in the hand frame (the transport path's point); None holds the object where
+        it is (``u_bar = u``). While transporting, eq. 10's desired direction is the palm's
+        inward normal and ``v`` the outward normal of the face the object will land on (it
+        should land flat). Updates the episode's held-object estimates.
         """
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
         palm_pos, palm_rot = self.layout.palm_pose(obs)
-        held: HeldCorners = memory["held"]
-        corners = held.update(self.layout.vision(obs), palm_pos, palm_rot)
+        corners = ep.held.update(self.layout.vision(obs), palm_pos, palm_rot)
         pos, rot = estimate_pose(self.prior.tracked_corners, corners)
         com = pos + rot @ self.prism.com
-        memory["held_hand"] = (palm_rot.T @ (corners - palm_pos).T).T, palm_rot.T @ (com - palm_pos)
-        memory["held_rot"] = palm_rot.T @ rot
+        ep.held_corners = (palm_rot.T @ (corners - palm_pos).T).T
+        ep.held_com = palm_rot.T @ (com - palm_pos)
+        ep.held_rot = palm_rot.T @ rot
         com_desired, v, v_desired = com, rot[:, 1], rot[:, 1]
         if com_desired_hand is not None:
             com_desired = palm_pos + palm_rot @ com_desired_hand
@@ -428,7 +559,7 @@ class ExpertPolicy:
             v_desired = -palm_rot[:, 1]
         torques = holding_torques(
             self.kin,
-            memory["plan"],
+            self._planned(ep),
             com,
             com_desired,
             v,
@@ -451,41 +582,44 @@ class ExpertPolicy:
         """Object-frame outward normal of the face turned most toward the palm."""
         return self._normals[self._face_toward(rot, -palm_rot[:, 1])]
 
-    def held_deviation(self, memory: dict[str, Any]) -> tuple[int, float]:
+    def held_deviation(self, episode: ExpertEpisode) -> tuple[int, float]:
         """The held object's landing face (the face turned most toward the palm) and the angle
         (rad) about hand x by which the target face is turned past lying flat on the palm,
         toward the next face (positive) or the one before (negative), from the filtered
         vision estimate in the palm frame. (-1, 0.0) before any estimate."""
-        rot = memory["held_rot"]
+        rot = episode.held_rot
         if rot is None:
             return -1, 0.0
         face = self._face_toward(rot, np.array([0.0, -1.0, 0.0]))  # rot: in the palm frame
         alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
-        target = self.prism.resting_orientation(int(memory["palm"]["target"]))
+        target = self.prism.resting_orientation(int(episode.palm["target"]))
         return face, math.remainder(alpha - target, 2.0 * math.pi)
 
-    def _keep_tilt(self, memory: dict[str, Any]) -> bool:
+    def keeps_tilt(self, episode: ExpertEpisode) -> bool:
         """Whether the palm keeps its fingertips-up drop tilt through the landing.
 
         Only when the held object lands on the target face or the next one and the target face
-        is turned toward the next face by more than KEEP_TILT_DEVIATION: the tilt then turns
-        it back onto the target face (the star, held about 30-35 deg turned, next to the apex
-        between the two faces). Held nearly flat or turned back (the trapezoid about +5 deg,
-        the 1 kg cube down to -14 deg) the tilt tipped the landed object back onto the face
-        before it, and the palm levels during the fall.
+        is turned toward the next face by more than the config's ``keep_tilt_deviation``: the
+        tilt then turns it back onto the target face (the star, held about 30-35 deg turned,
+        next to the apex between the two faces). Held nearly flat or turned back (the
+        trapezoid about +5 deg, the 1 kg cube down to -14 deg) the tilt tipped the landed
+        object back onto the face before it, and the palm levels during the fall.
         """
-        face, deviation = self.held_deviation(memory)
-        target = int(memory["palm"]["target"])
+        face, deviation = self.held_deviation(episode)
+        target = int(episode.palm["target"])
         near = face in (target, (target + 1) % self.prism.n_faces)
-        return near and deviation > KEEP_TILT_DEVIATION
+        return near and deviation > self.config.keep_tilt_deviation
 
     def _path_length(self, t: float) -> float:
         """Length (m) along the transport path the desired centre of mass has reached at ``t``."""
-        return TRANSPORT_SPEED * t
+        return self.config.transport_speed * t
 
-    def _plan_transport(
-        self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]
-    ) -> None:
+    def _held(self, ep: ExpertEpisode) -> tuple[FloatArray, FloatArray]:
+        if ep.held_corners is None or ep.held_com is None:
+            raise ValueError(f"phase {ep.phase.value!r} needs the held object's estimate")
+        return ep.held_corners, ep.held_com
+
+    def _plan_transport(self, ep: ExpertEpisode, obs: FloatArray) -> TransportPath:
         """The transport path (:func:`controllers.transport.plan_transport`) from where the
         grasp holds the object to the drop location, and the palm tilt at the release.
 
@@ -497,16 +631,26 @@ class ExpertPolicy:
         """
         blocks = self.layout.blocks
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
-        plan: GraspPlan = memory["plan"]
-        fingers = {j: start[j] for f in plan.points for j in FINGER_JOINTS[f]}
+        plan = self._planned(ep)
+        fingers = {j: ep.start[j] for f in plan.points for j in FINGER_JOINTS[f]}
         self.kin.set_named(fingers)
         palm_pos, palm_rot = self.kin.palm_pose()
         tips = {f: palm_rot.T @ (self.kin.tip(f) - palm_pos) for f in plan.points}
-        corners, com = memory["held_hand"]
+        corners, com = self._held(ep)
         goal = np.array([self.drop_spot[0], com[1], self.drop_spot[1]])
-        path = plan_transport(self.kin, tips, fingers, com, goal)
-        memory["transport"] = path
-        memory["drop_tilt"] = self._drop_tilt(corners, com, path.end)
+        cfg = self.config
+        path = plan_transport(
+            self.kin,
+            tips,
+            fingers,
+            com,
+            goal,
+            step=cfg.transport_step,
+            tolerance=cfg.transport_ik_tolerance,
+        )
+        ep.transport = path
+        ep.drop_tilt = self._drop_tilt(corners, com, path.end)
+        return path
 
     def _drop_tilt(self, corners: FloatArray, com: FloatArray, end: FloatArray) -> float:
         """Palm tilt (rad; negative raises the fingertips) at which the object, released at
@@ -515,106 +659,58 @@ class ExpertPolicy:
 
         The held object's lowest corner is ``gap`` above the palm; tilted by ``-a`` it falls
         ``gap`` along the palm normal and ``gap * tan(a)`` toward the wrist, so
-        ``tan(a) = (z_end - z_drop) / gap``, limited to GRASP_DROP_TILT (never toward the
-        fingertips).
+        ``tan(a) = (z_end - z_drop) / gap``, limited to the config's ``drop_tilt`` (never
+        toward the fingertips).
         """
         gap = max(float(np.min(corners[:, 1])), 1e-3)
         shift = float(end[2]) - self.drop_spot[1]
-        return -min(max(math.atan2(shift, gap), 0.0), GRASP_DROP_TILT)
+        return -min(max(math.atan2(shift, gap), 0.0), self.config.drop_tilt)
 
-    def _release_now(self, memory: dict[str, Any], obs: FloatArray, t: float) -> bool:
+    def _release_now(self, ep: ExpertEpisode, obs: FloatArray, path: TransportPath) -> bool:
         """The release test of the transport: the object's predicted landing (vision estimate,
-        falling straight down from where it is held now) is within TRANSPORT_DROP_TOLERANCE
-        of the drop spot, or the time-out: TRANSPORT_TIMEOUT after the path and the tilt.
+        falling straight down from where it is held now) is within the config's
+        ``drop_tolerance`` of the drop spot, or the time-out: ``transport_timeout`` after the
+        path and the tilt. At the time-out the release slide makes up the rest.
         """
-        corners, com = memory["held_hand"]
+        cfg = self.config
+        corners, com = self._held(ep)
         _, palm_rot = self.layout.palm_pose(obs)
         gap = max(float(np.min(corners[:, 1])), 0.0)
         landing = landing_point(com, gap, palm_rot.T @ np.array([0.0, 0.0, -1.0]))
-        memory["landing"] = landing
-        if reached_drop(landing, self.drop_spot, TRANSPORT_DROP_TOLERANCE):
-            memory["released_by"] = "reached"
+        ep.landing = landing
+        if reached_drop(landing, self.drop_spot, cfg.drop_tolerance):
+            ep.released_by = ReleaseCause.REACHED
             return True
-        path: TransportPath = memory["transport"]
-        done = max(path.length / TRANSPORT_SPEED, PHASE_TIME["transport"])
-        if t >= done + TRANSPORT_TIMEOUT:
-            memory["released_by"] = "timeout"
-            memory["slide"] = palm_rot @ release_slide(landing, self.drop_spot)
+        done = max(path.length / cfg.transport_speed, cfg.transport_time)
+        if ep.t >= done + cfg.transport_timeout:
+            ep.released_by = ReleaseCause.TIMEOUT
+            slide = release_slide(
+                landing, self.drop_spot, gain=cfg.release_slide_gain, limit=cfg.release_slide_max
+            )
+            ep.slide = palm_rot @ slide
             return True
         return False
 
-    def _settled(self, memory: dict[str, Any], tracker: Any, target: int) -> bool:
-        """Whether the object has rested on the target face for SETTLED_TIME (vision only).
+    def _settled(self, ep: ExpertEpisode, tracker: Any, target: int) -> bool:
+        """Whether the object has rested on the target face for ``settled_time`` (vision only).
 
         Rest is judged as the palm expert judges a stall: estimated speed below STALL_SPEED
         raised by the vision noise's own speed. Once settled it stays so until the palm
         expert logs another cycle (straightening the fingers may jostle the object a little).
         """
-        cycles = len(memory["palm"]["log"])
-        if memory.get("settled_at") == cycles:
+        cycles = len(ep.palm["log"])
+        if ep.settled_at == cycles:
             return True  # stays over until the palm expert starts another cycle
         state = tracker.state
         if state is None or tracker.base_face != target or state.resting_face != target:
-            memory["still"] = 0.0
+            ep.still = 0.0
             return False
         speed = float(np.linalg.norm(state.velocity))
         if speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise:
-            memory["still"] = memory.get("still", 0.0) + self.palm.dt
+            ep.still += self.palm.dt
         else:
-            memory["still"] = 0.0
-        if memory["still"] >= SETTLED_TIME:
-            memory["settled_at"] = cycles
+            ep.still = 0.0
+        if ep.still >= self.config.settled_time:
+            ep.settled_at = cycles
             return True
         return False
-
-    def _roll(self, memory: dict[str, Any], obs: FloatArray, start: dict[str, float]) -> dict:
-        palm = memory["palm"]
-        theta = self.palm.tilt(palm, obs)
-        target = dict(start)
-        target["mount_tilt"] = theta
-        tracker = palm["tracker"]
-        if self.corrections and self._settled(memory, tracker, palm["target"]):
-            # On the target face and still: the corrections are over. Bent or pushing fingers
-            # would keep touching the object (it would count as held, never as resting).
-            memory["bend"] = 0.0
-            memory["push"] = None
-        elif self.corrections:
-            log = palm["log"]
-            if log:
-                _, event, theta = log[-1]
-                face = event.landing_face
-                last = not event.first and not event.backward and face == palm["target"]
-                # Overshoot: eqs. 1-3 at the stopping tilt still carry the object over the
-                # next apex (E1 > 0). The bend answers the cycle under way: a restart or a new
-                # cycle straightens the fingers again (bent, they wall the object in).
-                carried = -math.inf
-                if last:
-                    prism = self.palm.prism
-                    carried = energy_after_cycle(
-                        max(event.energy, 0.0),
-                        prism.cycle_geometry(face),
-                        theta,
-                        self.palm.epsilon_estimate(palm, face),
-                        prism.mass,
-                        GRAVITY,
-                    )
-                memory["bend"] = overshoot_bend(carried, last)
-            for f in ("FF", "MF", "RF", "LF"):
-                target[f"{f}J3"] = start.get(f"{f}J3", 0.0) + memory["bend"]
-            state = tracker.state
-            if state is not None:
-                rot_in_hand = state.palm_rot.T @ state.rot
-                corners = (
-                    state.palm_rot.T
-                    @ (self.layout.vision(obs) - obs[self.layout.blocks["palm_pos"]]).T
-                ).T
-                choice = correction_finger(deviation_about_y(rot_in_hand), corners)
-                if choice is not None:
-                    finger, _ = choice
-                    target[f"{finger}J3"] = target[f"{finger}J3"] + PUSH_ANGLE
-                    memory["push"] = finger
-        return target
-
-
-def _blend(a: dict[str, float], b: dict[str, float], s: float) -> dict[str, float]:
-    return {k: a[k] + s * (b.get(k, a[k]) - a[k]) for k in a}

@@ -9,11 +9,13 @@ the hand."
   hand frame, from where the grasp holds it to the drop location (the drop spot's hand
   (x, z) at the holding height), and solves the fingers' inverse kinematics at waypoints
   along it: the grasp's fingertip targets shifted with the object. The path ends where the
-  fingers' workspace ends (a waypoint the IK misses by more than TRANSPORT_IK_TOLERANCE): the
+  fingers' workspace ends (a waypoint the IK misses by more than the config's
+  ``transport_ik_tolerance``, :class:`controllers.expert_config.ExpertConfig`): the
   Shadow thumb, holding the object's wrist-side face, cannot follow it far toward the wrist.
 * :class:`TransportPath` gives the desired centre of mass ``u_bar`` of eq. 9 and the finger
-  joint references at a path length ``s``; the expert moves ``s`` along at TRANSPORT_SPEED and
-  adds eqs. 9-12's holding torques about ``u_bar`` on top of the references.
+  joint references at a path length ``s``; the expert moves ``s`` along at its config's
+  ``transport_speed`` and adds eqs. 9-12's holding torques about ``u_bar`` on top of the
+  references.
 * :func:`landing_point` predicts where the released object lands (falling straight down
   in the world onto the palm plane), and :func:`reached_drop` is the release test: the
   predicted landing within a tolerance of the drop spot.
@@ -33,13 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG
 from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
-from palm_roll_env.constants import (
-    RELEASE_SLIDE_GAIN,
-    RELEASE_SLIDE_MAX,
-    TRANSPORT_IK_TOLERANCE,
-    TRANSPORT_STEP,
-)
 
 __all__ = ["TransportPath", "landing_point", "plan_transport", "reached_drop", "release_slide"]
 
@@ -108,8 +105,8 @@ def plan_transport(
     joints: Mapping[str, float],
     start: FloatArray,
     goal: FloatArray,
-    step: float = TRANSPORT_STEP,
-    tolerance: float = TRANSPORT_IK_TOLERANCE,
+    step: float = DEFAULT_EXPERT_CONFIG.transport_step,
+    tolerance: float = DEFAULT_EXPERT_CONFIG.transport_ik_tolerance,
 ) -> TransportPath:
     """The object's straight path from ``start`` to ``goal`` and the fingers following it.
 
@@ -195,8 +192,8 @@ def reached_drop(landing: FloatArray, spot: Sequence[float], tolerance: float) -
 def release_slide(
     landing: FloatArray,
     spot: Sequence[float],
-    gain: float = RELEASE_SLIDE_GAIN,
-    limit: float = RELEASE_SLIDE_MAX,
+    gain: float = DEFAULT_EXPERT_CONFIG.release_slide_gain,
+    limit: float = DEFAULT_EXPERT_CONFIG.release_slide_max,
 ) -> FloatArray:
     """Hand-frame displacement (m) of the hand during the release that moves the landing of an
     object the fingers could not carry to the drop spot the rest of the way.

@@ -26,17 +26,12 @@ __all__ = [
     "DEFAULT_FRICTION",
     "FINGERS",
     "FINGERTIP_SITES",
-    "GRASP_DEPTH",
-    "GRASP_DROP_SPOT",
-    "GRASP_DROP_TILT",
-    "GRASP_THUMB_RELEASE",
     "GRAVITY",
     "HAND_ACTUATORS",
     "HAND_COLLISION_GROUP",
     "HAND_HOME_POS",
     "HAND_JOINTS",
     "HAND_VISUAL_GROUP",
-    "HELD_GAIN",
     "OBJECT_BODY",
     "OBJECT_JOINT",
     "PALM_BODY",
@@ -47,8 +42,6 @@ __all__ = [
     "PALM_THICKNESS",
     "PALM_WIDTH",
     "PLAN_MAX_TILT",
-    "RELEASE_SLIDE_GAIN",
-    "RELEASE_SLIDE_MAX",
     "START_EDGE_GAP",
     "STRAIGHT_FINGER_LENGTH",
     "SUPPORT_END",
@@ -56,11 +49,6 @@ __all__ = [
     "TABLE_GEOM",
     "TABLE_TOP_Z",
     "TIMESTEP",
-    "TRANSPORT_DROP_TOLERANCE",
-    "TRANSPORT_IK_TOLERANCE",
-    "TRANSPORT_SPEED",
-    "TRANSPORT_STEP",
-    "TRANSPORT_TIMEOUT",
 ]
 
 #: Physics timestep (s): the paper's 1000 Hz.
@@ -207,57 +195,3 @@ CAMERAS: Final[tuple[str, ...]] = ("overview", "side", "follow")
 #: Names the scene builder gives the object.
 OBJECT_BODY: Final[str] = "object"
 OBJECT_JOINT: Final[str] = "object_free"
-
-# --- the full expert's grasp (controllers.expert_policy) -------------------------------------
-#: How far (m) beyond the joining faces' middles, away from the palm along its normal, the
-#: grasp's contact points are aimed (the fingertips' capsules touch above the aimed point).
-GRASP_DEPTH: Final[float] = 0.025
-#: Weight of a new vision reading in the filter of the held object's corners (palm frame).
-HELD_GAIN: Final[float] = 0.1
-#: Default drop spot of the full expert: hand (x, z) of the point on the palm below the
-#: released object's centre of mass (GraspRoll-v0's ``drop_spot`` overrides it). The nearest
-#: to the wrist the transport reaches: the grasp holds the object over the knuckles (hand z
-#: ~5.5 cm) and the fingers cannot carry it (controllers.transport); the tilt and the release
-#: slide bring it back about 3.5 cm. From here a two-face cube roll (8 cm) ends at hand z 10 cm,
-#: on the straight fingers (they reach to ~14.5 cm). PalmRoll-v0's wrist-edge start (-2.7 cm
-#: for the cube) is out of reach: aimed at z = 0 the landing stayed 1.3-2.5 cm short.
-GRASP_DROP_SPOT: Final[tuple[float, float]] = (0.0, 0.02)
-#: Largest palm tilt (rad, fingertips up) the full expert uses, during the transport, to
-#: bring the falling object onto the drop spot; the palm levels during the fall, or, for an
-#: object held turned toward the next face (the star; ExpertPolicy._keep_tilt), keeps it
-#: until the object has landed and levels while it settles. The object is held over the
-#: knuckles and falls about 4 cm; 0.15 rad moves its landing about 6 mm toward the wrist.
-#: 5 seeds per cell, no noise, star/cube/trapezoid at 0.1 and 1 kg (before the release
-#: slide): 0.15 rad 24/30, 0.25 rad 23/30; at 0.3 rad the star slid off toward the wrist, at
-#: 0.6 rad the cube and the star slid or rolled off. Without the tilt (the slide alone) the
-#: 1 kg star, held turned in the grasp, landed on the next face and failed (2 seeds of 2).
-GRASP_DROP_TILT: Final[float] = 0.15
-#: Thumb base THJ5 (rad) at the release: swung away from the palm so the upright thumb,
-#: holding the object's wrist-side face, no longer stops it (with the thumb left in place
-#: the object came to rest leaning on it over the knuckles).
-GRASP_THUMB_RELEASE: Final[float] = -1.0
-
-# --- the full expert's transport (controllers.transport, eqs. 9-12) -------------------------
-#: Spacing (m) of the transport path's waypoints, at which the fingers' IK is solved.
-TRANSPORT_STEP: Final[float] = 0.002
-#: The transport path ends at the first waypoint the fingers' IK misses by more than this
-#: (m): the edge of the fingers' workspace.
-TRANSPORT_IK_TOLERANCE: Final[float] = 0.0015
-#: Speed (m/s) at which the desired centre of mass of eq. 9 moves along the transport path.
-TRANSPORT_SPEED: Final[float] = 0.05
-#: The fingers release the object once its predicted landing (hand x, z) is this close (m)
-#: to the drop spot.
-TRANSPORT_DROP_TOLERANCE: Final[float] = 0.003
-#: Time (s) the transport waits, after the path and the palm tilt are done, for the object to
-#: reach the drop location before it releases it anyway.
-TRANSPORT_TIMEOUT: Final[float] = 0.3
-#: Landing shift (m) per metre the hand slides along its palm plane while releasing the object
-#: (controllers.transport.release_slide; the hand moves during the release's 0.1 s); less
-#: than 1 because the opening fingers drag the object along for the first few milliseconds.
-#: Measured along hand z, 2 seeds each, palm tilt 0.15 rad: 0.5-0.6 for the 0.1 kg cube, 0.7
-#: for the 1 kg cube, 0.7-1.2 for the star.
-RELEASE_SLIDE_GAIN: Final[float] = 0.6
-#: Longest slide (m) of the release: at 6 cm the 1 kg star tipped over (2 seeds of 2), at
-#: 4 cm it did not; beyond about 6 cm the landing moves no further (the object lands while
-#: the hand still moves and rides along).
-RELEASE_SLIDE_MAX: Final[float] = 0.04

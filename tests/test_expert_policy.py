@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from controllers.expert_policy import ExpertPolicy
+from controllers.expert_policy import ExpertPolicy, Phase
 
 
 class _NoSim:
@@ -92,7 +92,7 @@ def test_the_expert_picks_the_cube_off_the_table_and_rolls_it_to_the_target_face
             break
     assert info["is_success"] and not info["dropped"], (info, phases)
     assert info["resting_face"] == 2 and info["on_hand"]
-    assert {"lift", "turn", "transport", "release"} <= set(phases)
+    assert {Phase.LIFT, Phase.TURN, Phase.TRANSPORT, Phase.RELEASE} <= set(phases)
     # Palm up: the hand's y axis (palm normal) points up.
     layout = env.unwrapped.observation_layout
     _, palm_rot = layout.palm_pose(obs["observation"])
@@ -112,8 +112,8 @@ def test_the_corrections_stop_once_the_object_rests_on_the_target_face() -> None
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
     assert info["is_success"], info
-    memory = policy._memory[0]
-    assert memory["bend"] == 0.0 and memory["push"] is None
+    episode = policy.episode(0)
+    assert episode is not None and episode.bend == 0.0 and episode.push is None
     env.close()
 
 
@@ -136,15 +136,15 @@ def test_the_palm_keeps_its_drop_tilt_only_for_an_object_held_turned_toward_the_
     env = gym.make("palm_roll_env:GraspRoll-v0", prism=prism)
     policy = ExpertPolicy(env, epsilon="impact")
     obs, _ = env.reset(seed=0)
-    memory = policy._new_memory(obs["observation"], obs["desired_goal"])
-    assert policy.held_deviation(memory) == (-1, 0.0) and policy._keep_tilt(memory) is False
+    episode = policy.new_episode(obs["observation"], obs["desired_goal"])
+    assert policy.held_deviation(episode) == (-1, 0.0) and policy.keeps_tilt(episode) is False
     a = policy.prism.resting_orientation(2) + np.radians(degrees)
     c, s = np.cos(a), np.sin(a)
-    memory["held_rot"] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-    face, deviation = policy.held_deviation(memory)
+    episode.held_rot = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    face, deviation = policy.held_deviation(episode)
     assert deviation == pytest.approx(np.radians(degrees))
     assert face == (2 if abs(degrees) < 36.0 else 3)
-    assert policy._keep_tilt(memory) is keep
+    assert policy.keeps_tilt(episode) is keep
     env.close()
 
 
@@ -159,7 +159,7 @@ def test_in_palm_rolls_default_tilt_mode_the_expert_rolls_the_cube_two_faces() -
         assert action.shape == (1,) and action.dtype == np.float32
         start = False
         obs, _, terminated, truncated, info = env.step(action)
-    assert policy.phase() == "roll"
+    assert policy.phase() is Phase.ROLL
     assert info["is_success"] and int(info["resting_face"]) == 2
     env.close()
 

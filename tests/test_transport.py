@@ -8,14 +8,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from controllers.expert_policy import ExpertPolicy
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG
+from controllers.expert_policy import ExpertPolicy, Phase, ReleaseCause
 from controllers.grasp import FAR_POSTURE
 from controllers.hand_kinematics import HandKinematics
 from controllers.transport import landing_point, plan_transport, reached_drop, release_slide
-from palm_roll_env.constants import (
-    RELEASE_SLIDE_MAX,
-    TRANSPORT_IK_TOLERANCE,
-)
+
+RELEASE_SLIDE_MAX = DEFAULT_EXPERT_CONFIG.release_slide_max
+TRANSPORT_IK_TOLERANCE = DEFAULT_EXPERT_CONFIG.transport_ik_tolerance
 
 FINGERS = ("MF", "RF", "TH")
 
@@ -100,7 +100,7 @@ def test_release_slide_covers_the_rest_toward_the_spot_up_to_its_limit() -> None
 def _run_to_transport(env: gym.Env, policy: ExpertPolicy) -> dict:  # type: ignore[type-arg]
     obs, _ = env.reset(seed=0)
     start = True
-    while policy.phase() != "transport":
+    while policy.phase() is not Phase.TRANSPORT:
         action, _ = policy.predict(obs, episode_start=np.array([start]))
         start = False
         obs, *_ = env.step(action)
@@ -114,27 +114,29 @@ def test_the_release_triggers_when_the_object_reaches_the_drop_location() -> Non
     obs = _run_to_transport(env, policy)
     action, _ = policy.predict(obs)  # the first transport step predicts the landing
     obs, *_ = env.step(action)
-    memory = policy._memory[0]
-    assert memory["released_by"] is None
+    episode = policy.episode(0)
+    assert episode is not None and episode.released_by is None
     # The spot where the held object would land now: the transport has reached it.
-    policy.drop_spot = tuple(float(v) for v in memory["landing"])
+    assert episode.landing is not None
+    policy.drop_spot = tuple(float(v) for v in episode.landing)
     policy.predict(obs)
-    assert memory["released_by"] == "reached" and policy.phase() == "release"
+    assert episode.released_by is ReleaseCause.REACHED and policy.phase() is Phase.RELEASE
     env.close()
 
     # A spot far out of reach: the fingers carry it as far as they can, then the time-out.
     env = gym.make("palm_roll_env:GraspRoll-v0", prism="cube", mass=1.0)
     policy = ExpertPolicy(env, epsilon="impact")
     obs = _run_to_transport(env, policy)
-    memory = policy._memory[0]
+    episode = policy.episode(0)
+    assert episode is not None
     policy.drop_spot = (0.0, -0.04)
     steps = 0
-    while policy.phase() == "transport":
+    while policy.phase() is Phase.TRANSPORT:
         action, _ = policy.predict(obs)
         obs, *_ = env.step(action)
         steps += 1
-    assert memory["released_by"] == "timeout" and steps > 1
-    assert np.linalg.norm(memory["slide"]) == pytest.approx(RELEASE_SLIDE_MAX)
+    assert episode.released_by is ReleaseCause.TIMEOUT and steps > 1
+    assert np.linalg.norm(episode.slide) == pytest.approx(RELEASE_SLIDE_MAX)
     env.close()
 
 

@@ -1,0 +1,148 @@
+"""The full expert's tuning: grasp, transport, release and the scripted phases' timing.
+
+:class:`ExpertConfig` gathers every number :class:`controllers.expert_policy.ExpertPolicy`
+(and the transport it plans, :mod:`controllers.transport`) is tuned by, each with what it
+does and, where it was measured, what was measured (``docs/notes/full_expert.md`` holds the
+experiments). ``ExpertPolicy(env, config=ExpertConfig(grasp_depth=0.02))`` changes one.
+
+Hand frame throughout (shared/DESIGN.md): x across the palm, y the palm normal, z toward the
+fingertips; SI units, angles in radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["DEFAULT_EXPERT_CONFIG", "ExpertConfig"]
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """The tuning of the full expert (:class:`controllers.expert_policy.ExpertPolicy`).
+
+    Attributes:
+        grasp_depth: How far (m) beyond the joining faces' middles, away from the palm along
+            its normal, the grasp's contact points are aimed (the fingertips' capsules touch
+            above the aimed point). A grasp at the faces' middles held the object about 1 cm
+            above its centre of mass and a 1 kg cube swung about the grasp axis in the turn;
+            at 12 mm the 1 kg trapezoid fell out during the turn (0/20); 25 mm holds it.
+        held_gain: Weight of a new vision reading in the filter of the held object's corners
+            (palm frame, :class:`controllers.vision_filter.HeldCorners`).
+        drop_spot: Default drop spot: hand (x, z) of the point on the palm below the released
+            object's centre of mass (GraspRoll-v0's ``drop_spot`` argument overrides it). The
+            nearest to the wrist the transport reaches: the grasp holds the object over the
+            knuckles (hand z ~5.5 cm) and the fingers cannot carry it; the tilt and the
+            release slide bring it back about 3.5 cm. From here a two-face cube roll (8 cm)
+            ends at hand z 10 cm, on the straight fingers (they reach to ~14.5 cm).
+        drop_tilt: Largest palm tilt (rad, fingertips up) used during the transport to bring
+            the falling object onto the drop spot; the object falls about 4 cm and 0.15 rad
+            moves its landing about 6 mm toward the wrist. At 0.3 rad the star slid off toward
+            the wrist, at 0.6 rad the cube and the star slid or rolled off.
+        keep_tilt_deviation: The palm keeps its drop tilt through the landing only when the
+            held object's target face is turned more than this (rad) toward the next face
+            (``ExpertPolicy.keeps_tilt``); otherwise it levels during the fall.
+        thumb_release: Thumb base THJ5 (rad) at the release: swung away from the palm so the
+            upright thumb, holding the object's wrist-side face, no longer stops it.
+        transport_step: Spacing (m) of the transport path's waypoints, at which the fingers'
+            inverse kinematics is solved (:func:`controllers.transport.plan_transport`).
+        transport_ik_tolerance: The transport path ends at the first waypoint the fingers' IK
+            misses by more than this (m): the edge of the fingers' workspace.
+        transport_speed: Speed (m/s) at which eq. 9's desired centre of mass moves along the
+            transport path.
+        drop_tolerance: The fingers release the object once its predicted landing (hand x, z)
+            is this close (m) to the drop spot.
+        transport_timeout: Time (s) the transport waits, after the path and the palm tilt are
+            done, for the object to reach the drop location before it releases it anyway.
+        release_slide_gain: Landing shift (m) per metre the hand slides along its palm plane
+            while releasing the object (:func:`controllers.transport.release_slide`); less
+            than 1 because the opening fingers drag the object along for the first few ms
+            (measured 0.5-0.6 for the 0.1 kg cube, 0.7 for the 1 kg cube, 0.7-1.2 the star).
+        release_slide_max: Longest slide (m) of the release: at 6 cm the 1 kg star tipped
+            over, at 4 cm it did not.
+        yaw_time, approach_time, descend_time, close_time, lift_time, turn_time: Durations (s)
+            of the scripted phases of the same names.
+        transport_time: Duration (s) of the palm's tilt to ``drop_tilt`` in the transport
+            (the transport itself lasts until the release test or its time-out).
+        release_time: Duration (s) of the release (fingers straighten, hand slides).
+        level_time: Duration (s) in which the palm levels again while the object settles.
+        approach_height: Height (m) of the open pre-grasp above the grasp pose.
+        lift_height: Height (m) of the lift off the table.
+        settle_speed: The dropped object is settled on the palm below this estimated speed
+            (m/s) held for ``settle_time`` (s) ...
+        settle_time: ... (see ``settle_speed``).
+        settle_timeout: ... or after this long (s) in the settle phase anyway.
+        settled_time: Time (s) the object must rest on the target face before the finger
+            corrections stop.
+    """
+
+    grasp_depth: float = 0.025
+    held_gain: float = 0.1
+    drop_spot: tuple[float, float] = (0.0, 0.02)
+    drop_tilt: float = 0.15
+    keep_tilt_deviation: float = math.radians(15.0)
+    thumb_release: float = -1.0
+    transport_step: float = 0.002
+    transport_ik_tolerance: float = 0.0015
+    transport_speed: float = 0.05
+    drop_tolerance: float = 0.003
+    transport_timeout: float = 0.3
+    release_slide_gain: float = 0.6
+    release_slide_max: float = 0.04
+    yaw_time: float = 0.6
+    approach_time: float = 0.8
+    descend_time: float = 0.6
+    close_time: float = 0.5
+    lift_time: float = 0.8
+    turn_time: float = 1.6
+    transport_time: float = 0.4
+    release_time: float = 0.1
+    level_time: float = 0.3
+    approach_height: float = 0.04
+    lift_height: float = 0.10
+    settle_speed: float = 0.01
+    settle_time: float = 0.3
+    settle_timeout: float = 3.0
+    settled_time: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in (
+            "yaw_time",
+            "approach_time",
+            "descend_time",
+            "close_time",
+            "lift_time",
+            "turn_time",
+            "transport_time",
+            "release_time",
+            "level_time",
+            "transport_step",
+            "transport_speed",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"ExpertConfig.{name} must be a finite number > 0, got {value!r}")
+        for name in (
+            "grasp_depth",
+            "drop_tilt",
+            "transport_ik_tolerance",
+            "drop_tolerance",
+            "transport_timeout",
+            "release_slide_max",
+            "settle_timeout",
+            "settled_time",
+            "settle_time",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"ExpertConfig.{name} must be a finite number >= 0, got {value!r}")
+        if not 0.0 < self.held_gain <= 1.0:
+            raise ValueError(f"ExpertConfig.held_gain must be in (0, 1], got {self.held_gain!r}")
+        if len(self.drop_spot) != 2:
+            raise ValueError(
+                f"ExpertConfig.drop_spot must be a hand (x, z) pair, got {self.drop_spot!r}"
+            )
+
+
+#: The tuning the expert uses unless told otherwise.
+DEFAULT_EXPERT_CONFIG = ExpertConfig()

@@ -1,0 +1,291 @@
+"""ExpertPolicy's phase handlers, each on a constructed episode state: targets and next phase."""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
+from controllers.expert_policy import (
+    ExpertEpisode,
+    ExpertPolicy,
+    Phase,
+    PhaseStep,
+    ReleaseCause,
+)
+from controllers.finger_corrections import PUSH_ANGLE
+from controllers.hand_kinematics import FINGER_JOINTS
+from controllers.palm_policies import PalmExpert
+
+CFG = DEFAULT_EXPERT_CONFIG
+GRASP_JOINTS = {j for f in ("MF", "RF", "TH") for j in FINGER_JOINTS[f]}
+
+
+@pytest.fixture(scope="module")
+def grasp() -> Any:
+    """GraspRoll-v0 (cube), its expert and the first observation (palm-down, on the table)."""
+    env = gym.make("palm_roll_env:GraspRoll-v0", prism="cube")
+    policy = ExpertPolicy(env, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    yield env, policy, obs
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def palm() -> Any:
+    """PalmRoll-v0 (cube, full action mode), its expert and the first observation."""
+    env = gym.make("palm_roll_env:PalmRoll-v0", prism="cube", action_mode="full")
+    policy = ExpertPolicy(env, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    yield env, policy, obs
+    env.close()
+
+
+def _episode(policy: ExpertPolicy, obs: dict[str, np.ndarray]) -> ExpertEpisode:
+    return policy.new_episode(obs["observation"], obs["desired_goal"])
+
+
+def _planned(policy: ExpertPolicy, obs: dict[str, np.ndarray], phase: Phase) -> ExpertEpisode:
+    """An episode entering ``phase`` with the grasp planned (the yaw handler's last step)."""
+    episode = _episode(policy, obs)
+    episode.t = CFG.yaw_time
+    step = policy.decide(episode, obs["observation"])
+    episode.enter(phase, step.targets)
+    return episode
+
+
+def test_a_new_episode_starts_at_yaw_palm_down_and_at_roll_palm_up(grasp: Any, palm: Any) -> None:
+    for (_, policy, obs), phase in ((grasp, Phase.YAW), (palm, Phase.ROLL)):
+        episode = _episode(policy, obs)
+        assert episode.phase is phase and episode.t == 0.0 and episode.plan is None
+
+
+def test_yaw_turns_the_hand_about_the_vertical_and_plans_the_grasp_at_its_end(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = _episode(policy, obs)
+    start_yaw = episode.start["mount_yaw"]
+    episode.t = 0.5 * CFG.yaw_time
+    halfway = policy.decide(episode, obs["observation"])
+    assert halfway.next_phase is None and episode.plan is None
+    assert start_yaw < halfway.targets["mount_yaw"] < math.pi
+    episode.t = CFG.yaw_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.APPROACH and end.targets["mount_yaw"] == pytest.approx(math.pi)
+    assert episode.plan is not None
+    finger_face, thumb_face = episode.plan.faces
+    normals = [np.array(policy.prism.faces[f].normal) for f in (finger_face, thumb_face)]
+    assert float(normals[0] @ normals[1]) == pytest.approx(-1.0)  # the cube's opposing faces
+
+
+def test_approach_ends_at_the_open_pregrasp_above_the_planned_pose(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = _planned(policy, obs, Phase.APPROACH)
+    assert episode.plan is not None
+    begin = policy.decide(episode, obs["observation"])
+    assert begin.next_phase is None and begin.targets == episode.start
+    episode.t = CFG.approach_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.DESCEND
+    for joint, value in episode.plan.open_joints.items():
+        lift = CFG.approach_height if joint == "mount_z" else 0.0
+        assert end.targets[joint] == pytest.approx(value + lift)
+
+
+def test_descend_ends_at_the_open_planned_pose_and_starts_the_close(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = _planned(policy, obs, Phase.DESCEND)
+    assert episode.plan is not None
+    episode.t = CFG.descend_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.CLOSE
+    for joint, value in episode.plan.open_joints.items():
+        assert end.targets[joint] == pytest.approx(value)
+
+
+def test_close_reaches_the_tight_grasp_and_adds_the_holding_torques_to_its_fingers(
+    grasp: Any,
+) -> None:
+    _, policy, obs = grasp
+    episode = _planned(policy, obs, Phase.CLOSE)
+    assert episode.plan is not None and episode.held_com is None
+    episode.t = CFG.close_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.LIFT and end.next_start is not None
+    for joint, value in episode.plan.joints.items():
+        assert end.next_start[joint] == pytest.approx(value)
+    changed = {j for j in end.targets if end.targets[j] != end.next_start[j]}
+    assert changed and changed <= GRASP_JOINTS
+    assert episode.held_com is not None and episode.held_rot is not None
+
+
+def test_lift_raises_the_hand_by_the_lift_height_holding_the_object(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = _planned(policy, obs, Phase.LIFT)
+    z0 = episode.start["mount_z"]
+    episode.t = 0.5 * CFG.lift_time
+    halfway = policy.decide(episode, obs["observation"])
+    assert halfway.next_phase is None
+    assert halfway.targets["mount_z"] == pytest.approx(z0 + 0.5 * CFG.lift_height)
+    episode.t = CFG.lift_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.TURN and end.next_start is not None
+    assert end.next_start["mount_z"] == pytest.approx(z0 + CFG.lift_height)
+    assert {j for j in end.targets if end.targets[j] != end.next_start[j]} <= GRASP_JOINTS
+
+
+def test_turn_ends_palm_up_and_starts_the_transport(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = _planned(policy, obs, Phase.TURN)
+    assert abs(episode.start["mount_roll"]) > 3.0  # palm-down
+    episode.t = CFG.turn_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.TRANSPORT and end.next_start is not None
+    assert end.next_start["mount_roll"] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("keep_tilt", [False, True])
+def test_release_straightens_the_fingers_swings_the_thumb_and_slides_the_hand(
+    grasp: Any, keep_tilt: bool
+) -> None:
+    _, policy, obs = grasp
+    episode = _episode(policy, obs)
+    start = {**episode.start, "mount_tilt": -0.15, "FFJ3": 0.8, "MFJ2": 0.6, "THJ5": 0.4}
+    episode.enter(Phase.RELEASE, start)
+    episode.slide = np.array([0.0, 0.0, 0.01])
+    episode.keep_tilt = keep_tilt
+    episode.t = CFG.release_time
+    end = policy.decide(episode, obs["observation"])
+    assert end.next_phase is Phase.SETTLE
+    assert end.targets["FFJ3"] == 0.0 and end.targets["MFJ2"] == 0.0
+    assert end.targets["THJ5"] == pytest.approx(CFG.thumb_release)
+    assert end.targets["mount_z"] == pytest.approx(start["mount_z"] + 0.01)
+    assert end.targets["mount_tilt"] == pytest.approx(-0.15 if keep_tilt else 0.0)
+    assert end.targets["FFJ4"] == start["FFJ4"]  # the side joints stay put
+
+
+def test_settle_levels_the_palm_and_hands_over_to_a_new_roll_once_the_object_is_still(
+    palm: Any,
+) -> None:
+    _, policy, obs = palm
+    episode = _episode(policy, obs)
+    episode.enter(Phase.SETTLE, {**episode.start, "mount_tilt": -0.1})
+    old_palm = episode.palm
+    episode.t = 0.5 * CFG.level_time
+    first = policy.decide(episode, obs["observation"])  # no earlier position: counted still
+    assert first.next_phase is None and -0.1 < first.targets["mount_tilt"] < 0.0
+    assert episode.rest == pytest.approx(policy.dt)
+    assert episode.last_com is not None
+    episode.last_com = episode.last_com + np.array([0.0, 0.0, 0.01])  # moved 1 cm in a step
+    moving = policy.decide(episode, obs["observation"])
+    assert moving.next_phase is None and episode.rest == 0.0
+    episode.rest = CFG.settle_time
+    still = policy.decide(episode, obs["observation"])
+    assert still.next_phase is Phase.ROLL and episode.palm is not old_palm
+
+
+def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
+    _, policy, obs = palm
+    episode = _episode(policy, obs)
+    episode.enter(Phase.SETTLE, episode.start)
+    episode.last_com = np.full(3, 10.0)  # far away: the object is seen moving
+    episode.t = CFG.settle_timeout + policy.dt
+    assert policy.decide(episode, obs["observation"]).next_phase is Phase.ROLL
+
+
+def test_roll_commands_the_palm_experts_tilt_and_stays_rolling(palm: Any) -> None:
+    env, policy, obs = palm
+    episode = _episode(policy, obs)
+    step = policy.decide(episode, obs["observation"])
+    reference = PalmExpert(env, epsilon="impact")
+    theta = reference.tilt(reference.new_episode(obs["desired_goal"]), obs["observation"])
+    assert step.next_phase is None and step.targets["mount_tilt"] == pytest.approx(theta)
+    for f in ("FF", "MF", "RF", "LF"):  # no overshoot bend before a cycle
+        assert step.targets[f"{f}J3"] == pytest.approx(episode.start[f"{f}J3"])
+
+
+def test_roll_pushes_with_a_finger_against_an_object_turned_about_the_palm_normal(
+    palm: Any,
+) -> None:
+    env, policy, obs = palm
+    k = len(env.unwrapped.prior.tracked_corners)
+    turned = obs["observation"].copy()
+    corners = turned[: 3 * k].reshape(k, 3)
+    centre = corners.mean(axis=0)
+    c, s = math.cos(0.3), math.sin(0.3)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    turned[: 3 * k] = ((corners - centre) @ rot.T + centre).ravel()
+    episode = _episode(policy, obs)
+    policy.decide(episode, obs["observation"])
+    step = policy.decide(episode, turned)
+    assert episode.push in ("FF", "MF", "RF", "LF")
+    pushed = f"{episode.push}J3"
+    assert step.targets[pushed] == pytest.approx(episode.start[pushed] + PUSH_ANGLE)
+    off = ExpertPolicy(env, corrections=False, epsilon="impact")
+    quiet = _episode(off, obs)
+    off.decide(quiet, obs["observation"])
+    step_off = off.decide(quiet, turned)
+    assert quiet.push is None and step_off.targets[pushed] == quiet.start[pushed]
+
+
+@pytest.fixture(scope="module")
+def at_transport() -> Any:
+    """The cube's episode run until the transport begins: env, observation, episode."""
+    env = gym.make("palm_roll_env:GraspRoll-v0", prism="cube", mass=1.0)
+    policy = ExpertPolicy(env, epsilon="impact")
+    obs, _ = env.reset(seed=0)
+    start = True
+    while policy.phase() is not Phase.TRANSPORT:
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, *_ = env.step(action)
+    episode = policy.episode(0)
+    assert episode is not None and episode.transport is None
+    yield env, obs, episode
+    env.close()
+
+
+def _transport_step(at_transport: Any, t: float, **config: Any) -> tuple[ExpertEpisode, PhaseStep]:
+    env, obs, episode = at_transport
+    policy = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(**config))
+    state = copy.deepcopy(episode)
+    state.t = t
+    return state, policy.decide(state, obs["observation"])
+
+
+@pytest.mark.slow
+def test_transport_plans_its_path_and_tilts_the_palm_fingertips_up(at_transport: Any) -> None:
+    state, step = _transport_step(at_transport, 0.5 * CFG.transport_time)
+    assert state.transport is not None and state.landing is not None
+    assert step.next_phase is None and state.released_by is None
+    assert -CFG.drop_tilt <= state.drop_tilt <= 0.0
+    assert state.drop_tilt <= step.targets["mount_tilt"] <= 0.0
+
+
+@pytest.mark.slow
+def test_transport_releases_when_the_landing_reaches_the_drop_spot(at_transport: Any) -> None:
+    probe, _ = _transport_step(at_transport, CFG.transport_time)
+    assert probe.landing is not None
+    spot = tuple(float(v) for v in probe.landing)
+    state, step = _transport_step(at_transport, CFG.transport_time, drop_spot=spot)
+    assert step.next_phase is Phase.RELEASE and state.released_by is ReleaseCause.REACHED
+    assert step.next_start is not None
+    assert {j for j in step.targets if step.targets[j] != step.next_start[j]} <= GRASP_JOINTS
+
+
+@pytest.mark.slow
+def test_transport_releases_at_the_timeout_with_a_slide_toward_the_spot(at_transport: Any) -> None:
+    state, step = _transport_step(at_transport, 10.0, drop_spot=(0.0, -0.04))
+    assert step.next_phase is Phase.RELEASE and state.released_by is ReleaseCause.TIMEOUT
+    assert 0.0 < float(np.linalg.norm(state.slide)) <= CFG.release_slide_max + 1e-12
+
+
+def test_the_config_refuses_a_phase_time_that_is_not_positive() -> None:
+    with pytest.raises(ValueError, match=r"ExpertConfig.turn_time must be .* > 0, got -1.0"):
+        ExpertConfig(turn_time=-1.0)
+    with pytest.raises(ValueError, match=r"held_gain must be in \(0, 1\], got 0.0"):
+        ExpertConfig(held_gain=0.0)
