@@ -27,6 +27,11 @@ class ExpertConfig:
             above the aimed point). A grasp at the faces' middles held the object about 1 cm
             above its centre of mass and a 1 kg cube swung about the grasp axis in the turn;
             at 12 mm the 1 kg trapezoid fell out during the turn (0/20); 25 mm holds it.
+        grasp_span: The thumb-finger span (m): the least and largest distance between two
+            opposing faces the grasp takes (:func:`controllers.grasp.choose_grasp_faces`).
+            Measured on rectangles 30 mm tall and 40 mm long, 0.1 and 1 kg, seeds 0 and 1,
+            still held off the table when the release begins: 14 to 65 mm wide 4/4 each;
+            10 mm 3/4, 6 mm 0/4; 70 mm 2/4, 80 mm and more 0/4.
         held_gain: Weight of a new vision reading in the filter of the held object's corners
             (palm frame, :class:`controllers.vision_filter.HeldCorners`).
         drop_spot: Default drop spot: hand (x, z) of the point on the palm below the released
@@ -77,6 +82,7 @@ class ExpertConfig:
     """
 
     grasp_depth: float = 0.025
+    grasp_span: tuple[float, float] = (0.012, 0.065)
     held_gain: float = 0.1
     drop_spot: tuple[float, float] = (0.0, 0.02)
     drop_tilt: float = 0.15
@@ -138,6 +144,12 @@ class ExpertConfig:
                 raise ValueError(f"ExpertConfig.{name} must be a finite number >= 0, got {value!r}")
         if not 0.0 < self.held_gain <= 1.0:
             raise ValueError(f"ExpertConfig.held_gain must be in (0, 1], got {self.held_gain!r}")
+        low, high = self.grasp_span
+        if not (math.isfinite(high) and 0.0 <= low < high):
+            raise ValueError(
+                f"ExpertConfig.grasp_span must be a (least, largest) pair of distances (m), "
+                f"0 <= least < largest; got {self.grasp_span!r}"
+            )
         if len(self.drop_spot) != 2:
             raise ValueError(
                 f"ExpertConfig.drop_spot must be a hand (x, z) pair, got {self.drop_spot!r}"

@@ -60,7 +60,7 @@ from controllers.finger_corrections import (
     deviation_about_y,
     overshoot_bend,
 )
-from controllers.grasp import GraspPlan, holding_torques, plan_grasp
+from controllers.grasp import GraspPlan, NoGraspError, grasp_pairs, holding_torques, plan_grasp
 from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
 from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert
 from controllers.palm_tilt import energy_after_cycle
@@ -219,13 +219,19 @@ class ExpertPolicy:
             (``CLOSE`` to ``TRANSPORT``): the ``grip`` of
             :func:`controllers.grasp.holding_torques`, the weight eq. 11 gives to contact
             forces along the contact normals on top of the wrench that carries the object
-            (eqs. 9-10 plus its weight); it ramps from 0 during ``CLOSE``. Measured on the
-            1 kg cube of Fig. 8, 12, 20 and 30 N held alike (``docs/notes/full_expert.md``).
+            (eqs. 9-10 plus its weight); it ramps from 0 during ``CLOSE``. On the rough 1 kg
+            cube of Fig. 8, 12, 20 and 30 N let it turn in the grasp alike
+            (``docs/notes/full_expert.md``).
         config: The expert's tuning (default :data:`DEFAULT_EXPERT_CONFIG`).
 
     Raises:
         ValueError: The environment's action is neither the full action (one entry per
             actuator) nor the one-number tilt action.
+
+    :meth:`predict` raises :class:`controllers.grasp.NoGraspError` (a ``ValueError`` naming
+    the prism's widths and the thumb-finger span) when a palm-down episode starts with a
+    prism no two opposing faces of which fit the span, or, at the end of ``YAW``, when no
+    pair that does lies across the hand as the object rests on the table.
     """
 
     def __init__(
@@ -320,13 +326,22 @@ class ExpertPolicy:
     def new_episode(self, observation: FloatArray, goal: FloatArray) -> ExpertEpisode:
         """The state of a new episode starting at ``observation`` (one, not a batch), whose
         desired goal is ``goal``: ``YAW`` on the palm-down hand (GraspRoll), ``ROLL`` on the
-        palm-up one (PalmRoll)."""
+        palm-up one (PalmRoll).
+
+        Raises:
+            NoGraspError: Palm-down, and no two opposing faces of the prism fit the
+                thumb-finger span (``config.grasp_span``).
+        """
         blocks = self.layout.blocks
         arm = observation[blocks["arm_qpos"]].copy()
         hand = observation[blocks["hand_qpos"]].copy()
         joints = dict(zip(ARM_JOINTS, arm.tolist(), strict=True))
         joints.update(zip(HAND_JOINTS, hand.tolist(), strict=True))
         palm_down = abs(arm[_ARM["mount_roll"]]) > 0.5 * math.pi
+        if palm_down:
+            pairs = grasp_pairs(self.prism, span=self.config.grasp_span)
+            if all(p.rejection is not None for p in pairs):
+                raise NoGraspError(self.prism, pairs, self.config.grasp_span)
         return ExpertEpisode(
             phase=Phase.YAW if palm_down else Phase.ROLL,
             start=joints,
@@ -378,7 +393,10 @@ class ExpertPolicy:
             return PhaseStep(target)
         pos, rot = estimate_pose(self.prior.tracked_corners, ep.table.mean())
         arm = np.array([target[j] for j in ARM_JOINTS])
-        ep.plan = plan_grasp(self.kin, self.prism, pos, rot, arm, depth=self.config.grasp_depth)
+        cfg = self.config
+        ep.plan = plan_grasp(
+            self.kin, self.prism, pos, rot, arm, depth=cfg.grasp_depth, span=cfg.grasp_span
+        )
         return PhaseStep(target, Phase.APPROACH)
 
     def _toward_grasp(self, ep: ExpertEpisode, goal: Mapping[str, float], time: float) -> Joints:

@@ -1,9 +1,17 @@
 """Grasp planning and force-controlled holding by the fingers (paper Section V).
 
-* :func:`plan_grasp` picks two opposing non-base faces of the prism (the thumb on one, the
-  middle and ring fingers on the other), places contact points on them so that the joining
-  edges stay along the hand x-axis, and turns the contact points into a hand pose by damped
-  least-squares inverse kinematics over the arm-mount slides and the finger joints.
+* :func:`grasp_pairs` lists the prism's pairs of opposing faces -- edges of the convex hull of
+  its cross-section (a non-convex prism is held on its hull faces) whose outward normals are
+  within :data:`OPPOSING_TOLERANCE` of antiparallel -- with their widths, and
+  :func:`choose_grasp_faces` the pair the grasp uses for an object orientation: across the
+  hand and its width within the thumb-finger span :data:`GRASP_SPAN`. When no pair qualifies
+  it raises :class:`NoGraspError` (a ``ValueError``) naming the widths, why each pair fails,
+  and the span. A hull face over a concavity (the star's) is held all the same: the
+  fingertip presses into the notch against the two sides.
+* :func:`plan_grasp` places contact points on the chosen faces (the thumb on one, the middle
+  and ring fingers on the other) so that the joining edges stay along the hand x-axis, and
+  turns them into a hand pose by damped least-squares inverse kinematics over the arm-mount
+  slides and the finger joints.
 * :func:`holding_torques` is the transport controller: the desired wrench of eqs. 9-10
   (:func:`controllers.force_distribution.desired_wrench`), the contact forces of eq. 11
   (:func:`controllers.force_distribution.solve_contact_forces`, qpsolvers + Clarabel) and the
@@ -14,12 +22,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.contact_jacobian import joint_torques
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG
 from controllers.force_distribution import (
     ForceDistributionError,
     desired_wrench,
@@ -30,8 +41,14 @@ from palm_roll_env.constants import GRAVITY
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
+    "GRASP_SPAN",
+    "OPPOSING_TOLERANCE",
+    "FacePair",
     "GraspPlan",
+    "NoGraspError",
+    "PairRejection",
     "choose_grasp_faces",
+    "grasp_pairs",
     "holding_torques",
     "plan_grasp",
     "servo_targets_for_torques",
@@ -43,6 +60,17 @@ FloatArray = NDArray[np.float64]
 TIP_RADIUS = 0.008
 #: Fingers of the grasp, opposing the thumb.
 GRASP_FINGERS = ("MF", "RF", "TH")
+#: The thumb-finger span (m) of the Shadow hand's grasp: the least and largest distance
+#: between two opposing faces it holds (where it was measured: ExpertConfig.grasp_span).
+GRASP_SPAN = DEFAULT_EXPERT_CONFIG.grasp_span
+#: Two hull faces oppose when one's outward normal is within this angle (rad) of the other's
+#: inward normal. The catalogue's star is held on faces 36 deg from antiparallel and its
+#: trapezoid on legs 32 deg from it; at 45 deg each contact normal is at most 22.5 deg off the
+#: pinch line, inside the friction cone of any friction coefficient above 0.42.
+OPPOSING_TOLERANCE = math.radians(45.0)
+#: The pinch line of a usable pair is within this angle (rad) of the hand's z axis (the
+#: thumb-finger direction of the palm-down hand over the table).
+ACROSS_TOLERANCE = math.radians(50.0)
 #: A starting posture of the grasp IK with the fingers bent at the middle joints, so that the
 #: solution holds the object close to the palm. It does not hold the cube when lifting (the
 #: fingertips meet the faces end-on): kept for experiments, not the default.
@@ -74,7 +102,20 @@ FAR_POSTURE = {
 
 @dataclass(frozen=True)
 class GraspPlan:
-    """A planned grasp: faces, world contact points and normals, and the hand pose."""
+    """A planned grasp: faces, world contact points and normals, and the hand pose.
+
+    Attributes:
+        faces: (finger face, thumb face): the middle and ring fingers hold the first.
+        contacts: World points on the faces (inside them) the fingers are placed
+            at, one per finger.
+        points: World points the fingertips are aimed at: the contacts moved ``depth`` away
+            from the palm (:func:`plan_grasp`).
+        normals: World inward normals of the faces at the contacts.
+        normals_hand: The same in the hand frame.
+        joints: The hand pose of the tight grasp (arm-mount slides and finger joints).
+        open_joints: The open pre-grasp.
+        error: The inverse kinematics' largest fingertip error (m).
+    """
 
     faces: tuple[int, int]
     points: dict[str, FloatArray]
@@ -83,17 +124,148 @@ class GraspPlan:
     joints: dict[str, float]
     open_joints: dict[str, float]
     error: float
+    contacts: dict[str, FloatArray]
 
 
-def choose_grasp_faces(prism: PrismSpec, rot: FloatArray, axis: FloatArray) -> tuple[int, int]:
-    """Two opposing non-base faces: the one facing most along ``axis`` and the one facing most
-    against it (world outward normals from the object orientation ``rot``).
+class PairRejection(str, Enum):
+    """Why a pair of opposing faces does not take the grasp (:class:`FacePair`)."""
+
+    #: The pinch line between the faces is more than ACROSS_TOLERANCE off the hand's z axis
+    #: (e.g. the faces on the table and on top).
+    NOT_ACROSS = "not across the hand"
+    #: The faces are further apart than the thumb-finger span.
+    TOO_WIDE = "wider than the span"
+    #: The faces are closer than the span's lower end.
+    TOO_NARROW = "narrower than the span"
+
+
+@dataclass(frozen=True)
+class FacePair:
+    """Two opposing hull faces of a prism and what the grasp makes of them.
+
+    Attributes:
+        finger: Face of the middle and ring fingers (facing toward the fingertips).
+        thumb: Face of the thumb.
+        width: Distance (m) between the two faces' middles along the pinch line.
+        opening: Angle (rad) between the finger face's outward normal and the thumb face's
+            inward normal (0: parallel faces).
+        across: Cosine of the angle between the pinch line and the hand's z axis (1 when no
+            orientation is given).
+        rejection: Why the grasp cannot use the pair; None when it can.
+    """
+
+    finger: int
+    thumb: int
+    width: float
+    opening: float
+    across: float
+    rejection: PairRejection | None
+
+    def describe(self) -> str:
+        """One line: the faces, their width, and why they fail (if they do)."""
+        why = "" if self.rejection is None else f" ({self.rejection.value})"
+        return f"faces {self.finger}/{self.thumb} {1000.0 * self.width:.1f} mm{why}"
+
+
+class NoGraspError(ValueError):
+    """No pair of opposing faces of the prism fits the hand.
+
+    Attributes:
+        pairs: Every pair of opposing faces considered, each with why it fails.
+        span: The thumb-finger span (m) the widths were held against.
+    """
+
+    def __init__(self, prism: PrismSpec, pairs: list[FacePair], span: tuple[float, float]):
+        self.pairs = pairs
+        self.span = span
+        name = prism.name or "the prism"
+        reach = f"{1000.0 * span[0]:.0f}-{1000.0 * span[1]:.0f} mm"
+        if not pairs:
+            detail = (
+                f"no two of its {prism.n_faces} hull faces are within "
+                f"{math.degrees(OPPOSING_TOLERANCE):.0f} deg of opposing"
+            )
+        else:
+            detail = "its opposing faces: " + "; ".join(p.describe() for p in pairs)
+        super().__init__(
+            f"no grasp of {name}: {detail}; the hand's thumb-finger span is {reach} "
+            "(controllers.grasp.GRASP_SPAN)"
+        )
+
+
+def grasp_pairs(
+    prism: PrismSpec,
+    rot: FloatArray | None = None,
+    axis: FloatArray | None = None,
+    span: tuple[float, float] = GRASP_SPAN,
+    tolerance: float = OPPOSING_TOLERANCE,
+) -> list[FacePair]:
+    """Every pair of opposing hull faces of ``prism`` and the grasp's verdict on it.
+
+    With an object orientation ``rot`` and the hand's z axis ``axis`` (world) the finger face
+    is the one of the two facing more along ``axis`` and the pair must lie across the hand;
+    without them (the pair in face order) only the width and the span count.
+    """
+    oriented = rot is not None and axis is not None
+    normals = np.array([f.normal for f in prism.faces])
+    middles = [0.5 * (f.r0 + f.r1) for f in prism.faces]
+    pairs = []
+    for i in range(prism.n_faces):
+        for j in range(i + 1, prism.n_faces):
+            cos_open = float(normals[i] @ -normals[j])
+            if cos_open < math.cos(tolerance):
+                continue
+            pinch = normals[i] - normals[j]
+            pinch = pinch / np.linalg.norm(pinch)
+            finger, thumb, across = i, j, 1.0
+            if oriented:
+                across = float((rot @ np.array([0.0, *pinch])) @ axis)
+                if across < 0.0:
+                    finger, thumb, across = j, i, -across
+            width = float((middles[i] - middles[j]) @ pinch)
+            rejection = None
+            if across < math.cos(ACROSS_TOLERANCE):
+                rejection = PairRejection.NOT_ACROSS
+            elif width > span[1]:
+                rejection = PairRejection.TOO_WIDE
+            elif width < span[0]:
+                rejection = PairRejection.TOO_NARROW
+            opening = math.acos(min(cos_open, 1.0))
+            pairs.append(FacePair(finger, thumb, width, opening, across, rejection))
+    return pairs
+
+
+def choose_grasp_faces(
+    prism: PrismSpec,
+    rot: FloatArray,
+    axis: FloatArray,
+    span: tuple[float, float] = GRASP_SPAN,
+    tolerance: float = OPPOSING_TOLERANCE,
+) -> tuple[int, int]:
+    """The opposing faces the grasp uses on an object of orientation ``rot`` (world).
+
+    The face facing most along the hand's z axis ``axis`` and the one facing most against it
+    (world outward normals), when :func:`grasp_pairs` accepts that pair; else, of the pairs it
+    accepts, the one with the largest ``(n_finger - n_thumb) . axis`` (the first in face order
+    on a tie).
 
     Returns (finger face, thumb face): the middle and ring fingers go on the first.
+
+    Raises:
+        NoGraspError: No pair of opposing faces is across the hand and fits the span (the
+            message lists the pairs' widths and the span).
     """
+    pairs = grasp_pairs(prism, rot, axis, span, tolerance)
+    usable = [p for p in pairs if p.rejection is None]
+    if not usable:
+        raise NoGraspError(prism, pairs, span)
     normals = np.array([rot @ np.array([0.0, f.normal[0], f.normal[1]]) for f in prism.faces])
     along = normals @ axis
-    return int(np.argmax(along)), int(np.argmin(along))
+    extreme = (int(np.argmax(along)), int(np.argmin(along)))
+    if any((p.finger, p.thumb) == extreme for p in usable):
+        return extreme
+    best = max(usable, key=lambda p: float(along[p.finger] - along[p.thumb]))
+    return best.finger, best.thumb
 
 
 def _face_point(prism: PrismSpec, face: int, pos: FloatArray, rot: FloatArray) -> FloatArray:
@@ -149,8 +321,10 @@ def plan_grasp(
     opening: float = 0.02,
     posture: dict[str, float] | None = None,
     depth: float = 0.0,
+    span: tuple[float, float] = GRASP_SPAN,
 ) -> GraspPlan:
-    """Contact points on two opposing non-base faces and the hand pose reaching them.
+    """Contact points on two opposing faces (:func:`choose_grasp_faces`) and the hand pose
+    reaching them.
 
     Args:
         kin: The robot's kinematics (its joints are changed).
@@ -160,16 +334,21 @@ def plan_grasp(
         squeeze: How far (m) inside the faces the fingertips are aimed (grip by servo stiffness).
         opening: How far (m) outside the faces the fingertips are for the open pre-grasp.
         posture: Starting posture of the IK (default FAR_POSTURE).
-        depth: How far (m) beyond the faces' middles, away from the palm along its normal,
-            the contact points are aimed.
+        depth: How far (m) beyond the contacts, away from the palm along its normal, the
+            fingertips are aimed.
+        span: The thumb-finger span (m), see :data:`GRASP_SPAN`.
+
+    Raises:
+        NoGraspError: No pair of opposing faces fits the hand (:func:`choose_grasp_faces`).
     """
     posture = dict(FAR_POSTURE if posture is None else posture)
     kin.set_joints(np.zeros(24), arm)
     _, palm_rot = kin.palm_pose()
     toward_tips = palm_rot[:, 2]
-    finger_face, thumb_face = choose_grasp_faces(prism, rot, toward_tips)
+    finger_face, thumb_face = choose_grasp_faces(prism, rot, toward_tips, span)
     edge = rot[:, 0]  # the joining edges: kept along the hand x-axis
     points: dict[str, FloatArray] = {}
+    contacts: dict[str, FloatArray] = {}
     normals: dict[str, FloatArray] = {}
     spread = min(0.01, 0.25 * prism.length)
     for finger, face, shift in (
@@ -180,10 +359,9 @@ def plan_grasp(
         f = prism.faces[face]
         outward = rot @ np.array([0.0, f.normal[0], f.normal[1]])
         side = float(np.sign(edge @ palm_rot[:, 0])) or 1.0
-        points[finger] = (
-            _face_point(prism, face, pos, rot)
-            + side * shift * edge
-            + _face_depth(prism, face, pos, rot, palm_rot[:, 1], depth)
+        contacts[finger] = _face_point(prism, face, pos, rot) + side * shift * edge
+        points[finger] = contacts[finger] + _face_depth(
+            prism, face, pos, rot, palm_rot[:, 1], depth
         )
         normals[finger] = -outward
 
@@ -216,6 +394,7 @@ def plan_grasp(
         joints={**slides, **{j: tight[j] for j in finger_joints}},
         open_joints={**slides, **{j: wide[j] for j in finger_joints}},
         error=error,
+        contacts=contacts,
     )
 
 
