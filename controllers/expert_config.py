@@ -40,6 +40,14 @@ class ExpertConfig:
             knuckles (hand z ~5.5 cm) and the fingers cannot carry it; the tilt and the
             release slide bring it back about 3.5 cm. From here a two-face cube roll (8 cm)
             ends at hand z 10 cm, on the straight fingers (they reach to ~14.5 cm).
+        plan_drop_spot: Whether the expert, when no drop spot is given, plans it from the
+            roll that follows (:func:`controllers.drop_plan.plan_drop_spot`) instead of using
+            ``drop_spot``. Off by default: on the catalogue's one-face rolls after the drop
+            (cube, trapezoid, star, 0.5 kg, faces 1 and 3, 4 seeds) it scored 17/24 against
+            18/24 without (docs/notes/full_expert.md).
+        drop_reach: Hand-z interval (m) of the drop spots planned among: from ``drop_spot``'s
+            z, the nearest to the wrist the transport reaches, to 5 cm, about as far toward
+            the fingertips as the landing goes with the release slide toward the wrist.
         drop_tilt: Largest palm tilt (rad, fingertips up) used during the transport to bring
             the falling object onto the drop spot; the object falls about 4 cm and 0.15 rad
             moves its landing about 6 mm toward the wrist. At 0.3 rad the star slid off toward
@@ -85,6 +93,8 @@ class ExpertConfig:
     grasp_span: tuple[float, float] = (0.012, 0.065)
     held_gain: float = 0.1
     drop_spot: tuple[float, float] = (0.0, 0.02)
+    plan_drop_spot: bool = False
+    drop_reach: tuple[float, float] = (0.02, 0.05)
     drop_tilt: float = 0.15
     keep_tilt_deviation: float = math.radians(15.0)
     thumb_release: float = -1.0

@@ -53,6 +53,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.drop_plan import DropPlan, plan_drop_spot
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
     PUSH_ANGLE,
@@ -74,6 +75,7 @@ from controllers.transport import (
 from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS
 from palm_roll_env.observation import ObservationLayout
+from palm_roll_env.roll_plan import RollDirection
 from palm_roll_env.vision import estimate_pose
 
 __all__ = ["ExpertEpisode", "ExpertPolicy", "Phase", "PhaseStep", "ReleaseCause"]
@@ -131,6 +133,11 @@ class ExpertEpisode:
         held_corners: Hand-frame filtered corners of the held object (last grip step).
         held_com: Hand-frame centre of mass of the held object (last grip step).
         held_rot: The held object's orientation in the palm frame (last grip step).
+        drop_spot: Hand (x, z) of the drop spot (m): GraspRoll-v0's ``drop_spot`` argument,
+            else the config's, or, with ``config.plan_drop_spot``, planned at the first
+            ``TRANSPORT`` step from the roll that follows
+            (:func:`controllers.drop_plan.plan_drop_spot`).
+        drop_plan: That plan (None: the spot was given, or not planned yet).
         transport: The transport path, planned at the first ``TRANSPORT`` step.
         drop_tilt: Palm tilt (rad) of the transport (negative raises the fingertips).
         landing: Predicted hand (x, z) landing of the held object (last transport step).
@@ -155,6 +162,8 @@ class ExpertEpisode:
     table: CornerAverage = field(default_factory=CornerAverage)
     held: HeldCorners = field(default_factory=HeldCorners)
     plan: GraspPlan | None = None
+    drop_spot: tuple[float, float] = DEFAULT_EXPERT_CONFIG.drop_spot
+    drop_plan: DropPlan | None = None
     held_corners: FloatArray | None = None
     held_com: FloatArray | None = None
     held_rot: FloatArray | None = None
@@ -257,7 +266,11 @@ class ExpertPolicy:
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
         self._episodes: list[ExpertEpisode | None] = []
         spot = getattr(base, "drop_spot", None)
-        self.drop_spot = tuple(config.drop_spot if spot is None else spot)
+        #: The drop spot given (GraspRoll-v0's ``drop_spot``), else the config's default.
+        self.drop_spot: tuple[float, float] = tuple(config.drop_spot if spot is None else spot)
+        #: Whether each episode plans its drop spot from the roll that follows (no spot given
+        #: and ``config.plan_drop_spot``).
+        self.plans_drop = spot is None and config.plan_drop_spot
         shape = tuple(base.action_space.shape or ())
         n_full = len(self.kin.ctrl_mid)
         if shape not in ((n_full,), (1,)):
@@ -349,6 +362,7 @@ class ExpertPolicy:
             goal=goal.copy(),
             palm=self.palm.new_episode(goal),
             held=HeldCorners(self.config.held_gain),
+            drop_spot=self.drop_spot,
         )
 
     # --- the state machine -----------------------------------------------------------------
@@ -655,8 +669,14 @@ class ExpertPolicy:
         palm_pos, palm_rot = self.kin.palm_pose()
         tips = {f: palm_rot.T @ (self.kin.tip(f) - palm_pos) for f in plan.points}
         corners, com = self._held(ep)
-        goal = np.array([self.drop_spot[0], com[1], self.drop_spot[1]])
         cfg = self.config
+        if self.plans_drop:
+            landing_face, _ = self.held_deviation(ep)
+            ep.drop_plan = plan_drop_spot(
+                self.prism, landing_face, int(ep.palm["target"]), self.drop_spot, cfg.drop_reach
+            )
+            ep.drop_spot = ep.drop_plan.spot
+        goal = np.array([ep.drop_spot[0], com[1], ep.drop_spot[1]])
         path = plan_transport(
             self.kin,
             tips,
@@ -667,10 +687,10 @@ class ExpertPolicy:
             tolerance=cfg.transport_ik_tolerance,
         )
         ep.transport = path
-        ep.drop_tilt = self._drop_tilt(corners, com, path.end)
+        ep.drop_tilt = self._drop_tilt(corners, path.end, ep.drop_spot)
         return path
 
-    def _drop_tilt(self, corners: FloatArray, com: FloatArray, end: FloatArray) -> float:
+    def _drop_tilt(self, corners: FloatArray, end: FloatArray, spot: tuple[float, float]) -> float:
         """Palm tilt (rad; negative raises the fingertips) at which the object, released at
         the transport path's end and falling straight down, lands with its centre of mass
         above the drop spot.
@@ -681,7 +701,7 @@ class ExpertPolicy:
         toward the fingertips).
         """
         gap = max(float(np.min(corners[:, 1])), 1e-3)
-        shift = float(end[2]) - self.drop_spot[1]
+        shift = float(end[2]) - spot[1]
         return -min(max(math.atan2(shift, gap), 0.0), self.config.drop_tilt)
 
     def _release_now(self, ep: ExpertEpisode, obs: FloatArray, path: TransportPath) -> bool:
@@ -696,14 +716,19 @@ class ExpertPolicy:
         gap = max(float(np.min(corners[:, 1])), 0.0)
         landing = landing_point(com, gap, palm_rot.T @ np.array([0.0, 0.0, -1.0]))
         ep.landing = landing
-        if reached_drop(landing, self.drop_spot, cfg.drop_tolerance):
+        if reached_drop(landing, ep.drop_spot, cfg.drop_tolerance):
             ep.released_by = ReleaseCause.REACHED
             return True
         done = max(path.length / cfg.transport_speed, cfg.transport_time)
         if ep.t >= done + cfg.transport_timeout:
             ep.released_by = ReleaseCause.TIMEOUT
+            roll = None if ep.drop_plan is None else ep.drop_plan.roll
             slide = release_slide(
-                landing, self.drop_spot, gain=cfg.release_slide_gain, limit=cfg.release_slide_max
+                landing,
+                ep.drop_spot,
+                gain=cfg.release_slide_gain,
+                limit=cfg.release_slide_max,
+                toward_wrist=roll is not None and roll.direction is RollDirection.BACKWARD,
             )
             ep.slide = palm_rot @ slide
             return True

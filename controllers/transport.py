@@ -194,6 +194,7 @@ def release_slide(
     spot: Sequence[float],
     gain: float = DEFAULT_EXPERT_CONFIG.release_slide_gain,
     limit: float = DEFAULT_EXPERT_CONFIG.release_slide_max,
+    toward_wrist: bool = False,
 ) -> FloatArray:
     """Hand-frame displacement (m) of the hand during the release that moves the landing of an
     object the fingers could not carry to the drop spot the rest of the way.
@@ -201,9 +202,10 @@ def release_slide(
     The released object falls straight down; a hand moving by ``d`` along its palm plane
     meanwhile has it land ``d`` further back in the hand frame, less what the opening fingers
     drag along (``gain`` is the measured landing shift per slide length). The slide is
-    ``(landing - spot) / gain`` in hand x, and in hand z only toward the fingertips (a
-    landing short of the spot toward the wrist is left: the roll runs toward the
-    fingertips), scaled down to a length of at most ``limit``.
+    ``(landing - spot) / gain`` in hand x, and in hand z toward the fingertips only (a
+    landing short of the spot toward the wrist is left: a forward roll has the room) unless
+    ``toward_wrist`` (a backward roll follows: the hand slides toward the wrist and the
+    object lands nearer the fingertips), scaled down to a length of at most ``limit``.
 
     Raises:
         ValueError: A ``gain`` not in (0, 1] or a negative ``limit``.
@@ -213,7 +215,9 @@ def release_slide(
     if not limit >= 0.0:
         raise ValueError(f"limit={limit!r} is not allowed; give a slide length >= 0 (m)")
     across = (float(landing[0]) - float(spot[0])) / gain
-    along = max((float(landing[1]) - float(spot[1])) / gain, 0.0)
+    along = (float(landing[1]) - float(spot[1])) / gain
+    if not toward_wrist:
+        along = max(along, 0.0)
     slide = np.array([across, 0.0, along])
     length = float(np.linalg.norm(slide))
     return slide if length <= limit else slide * (limit / length)

@@ -249,11 +249,15 @@ def at_transport() -> Any:
     env.close()
 
 
-def _transport_step(at_transport: Any, t: float, **config: Any) -> tuple[ExpertEpisode, PhaseStep]:
+def _transport_step(
+    at_transport: Any, t: float, spot: tuple[float, float] | None = None, **config: Any
+) -> tuple[ExpertEpisode, PhaseStep]:
     env, obs, episode = at_transport
     policy = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(**config))
     state = copy.deepcopy(episode)
     state.t = t
+    if spot is not None:
+        state.drop_spot = spot
     return state, policy.decide(state, obs["observation"])
 
 
@@ -271,7 +275,7 @@ def test_transport_releases_when_the_landing_reaches_the_drop_spot(at_transport:
     probe, _ = _transport_step(at_transport, CFG.transport_time)
     assert probe.landing is not None
     spot = tuple(float(v) for v in probe.landing)
-    state, step = _transport_step(at_transport, CFG.transport_time, drop_spot=spot)
+    state, step = _transport_step(at_transport, CFG.transport_time, spot)
     assert step.next_phase is Phase.RELEASE and state.released_by is ReleaseCause.REACHED
     assert step.next_start is not None
     assert {j for j in step.targets if step.targets[j] != step.next_start[j]} <= GRASP_JOINTS
@@ -279,9 +283,29 @@ def test_transport_releases_when_the_landing_reaches_the_drop_spot(at_transport:
 
 @pytest.mark.slow
 def test_transport_releases_at_the_timeout_with_a_slide_toward_the_spot(at_transport: Any) -> None:
-    state, step = _transport_step(at_transport, 10.0, drop_spot=(0.0, -0.04))
+    state, step = _transport_step(at_transport, 10.0, (0.0, -0.04))
     assert step.next_phase is Phase.RELEASE and state.released_by is ReleaseCause.TIMEOUT
     assert 0.0 < float(np.linalg.norm(state.slide)) <= CFG.release_slide_max + 1e-12
+
+
+@pytest.mark.slow
+def test_transport_plans_the_drop_spot_from_the_roll_that_follows(at_transport: Any) -> None:
+    # Held to land on face 2: with face 2 the target nothing rolls and the default spot stays;
+    # with face 1 the roll goes toward the wrist and the spot moves toward the fingertips.
+    default, _ = _transport_step(at_transport, 0.01)
+    assert default.drop_spot == CFG.drop_spot and default.drop_plan is None  # not planned
+    state, _ = _transport_step(at_transport, 0.01, plan_drop_spot=True)
+    assert state.drop_spot == CFG.drop_spot and state.drop_plan is not None
+    assert state.drop_plan.roll is None
+    env, obs, episode = at_transport
+    policy = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(plan_drop_spot=True))
+    state = copy.deepcopy(episode)
+    state.palm["target"] = 1
+    state.t = 0.01
+    policy.decide(state, obs["observation"])
+    assert state.drop_plan is not None and state.drop_plan.roll is not None
+    assert state.drop_plan.roll.direction.sign == -1
+    assert state.drop_spot == pytest.approx((0.0, CFG.drop_reach[1]))
 
 
 def test_the_config_refuses_a_phase_time_that_is_not_positive() -> None:

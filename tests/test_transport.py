@@ -118,7 +118,7 @@ def test_the_release_triggers_when_the_object_reaches_the_drop_location() -> Non
     assert episode is not None and episode.released_by is None
     # The spot where the held object would land now: the transport has reached it.
     assert episode.landing is not None
-    policy.drop_spot = tuple(float(v) for v in episode.landing)
+    episode.drop_spot = (float(episode.landing[0]), float(episode.landing[1]))
     policy.predict(obs)
     assert episode.released_by is ReleaseCause.REACHED and policy.phase() is Phase.RELEASE
     env.close()
@@ -129,7 +129,7 @@ def test_the_release_triggers_when_the_object_reaches_the_drop_location() -> Non
     obs = _run_to_transport(env, policy)
     episode = policy.episode(0)
     assert episode is not None
-    policy.drop_spot = (0.0, -0.04)
+    episode.drop_spot = (0.0, -0.04)
     steps = 0
     while policy.phase() is Phase.TRANSPORT:
         action, _ = policy.predict(obs)
@@ -149,3 +149,13 @@ def test_a_grasp_roll_episode_lands_near_the_drop_spot() -> None:
     # Measured 4-8 mm for the 1 kg cube (mostly across the palm, toward the thumb).
     assert landing.error is not None and landing.error < 0.015
     assert landing.error_z is not None and abs(landing.error_z) < 0.01
+
+
+def test_before_a_roll_toward_the_wrist_the_release_slides_the_hand_toward_the_wrist() -> None:
+    # The landing is 1 cm short of a spot nearer the fingertips: only a backward roll's
+    # release makes up for it (the hand moves toward the wrist, -z, the object lands further
+    # toward the fingertips); otherwise it is left (a forward roll has the room).
+    short = np.array([0.0, 0.04])
+    assert release_slide(short, (0.0, 0.05))[2] == 0.0
+    slide = release_slide(short, (0.0, 0.05), gain=0.5, toward_wrist=True)
+    np.testing.assert_allclose(slide, [0.0, 0.0, -0.02])
