@@ -8,14 +8,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from controllers.expert_policy import ExpertPolicy
+from controllers.expert_config import DEFAULT_EXPERT_CONFIG
+from controllers.expert_policy import ExpertPolicy, Phase, ReleaseCause
 from controllers.grasp import FAR_POSTURE
 from controllers.hand_kinematics import HandKinematics
 from controllers.transport import landing_point, plan_transport, reached_drop, release_slide
-from palm_roll_env.constants import (
-    RELEASE_SLIDE_MAX,
-    TRANSPORT_IK_TOLERANCE,
-)
+
+RELEASE_SLIDE_MAX = DEFAULT_EXPERT_CONFIG.release_slide_max
+TRANSPORT_IK_TOLERANCE = DEFAULT_EXPERT_CONFIG.transport_ik_tolerance
 
 FINGERS = ("MF", "RF", "TH")
 
@@ -100,7 +100,7 @@ def test_release_slide_covers_the_rest_toward_the_spot_up_to_its_limit() -> None
 def _run_to_transport(env: gym.Env, policy: ExpertPolicy) -> dict:  # type: ignore[type-arg]
     obs, _ = env.reset(seed=0)
     start = True
-    while policy.phase() != "transport":
+    while policy.phase() is not Phase.TRANSPORT:
         action, _ = policy.predict(obs, episode_start=np.array([start]))
         start = False
         obs, *_ = env.step(action)
@@ -114,27 +114,29 @@ def test_the_release_triggers_when_the_object_reaches_the_drop_location() -> Non
     obs = _run_to_transport(env, policy)
     action, _ = policy.predict(obs)  # the first transport step predicts the landing
     obs, *_ = env.step(action)
-    memory = policy._memory[0]
-    assert memory["released_by"] is None
+    episode = policy.episode(0)
+    assert episode is not None and episode.released_by is None
     # The spot where the held object would land now: the transport has reached it.
-    policy.drop_spot = tuple(float(v) for v in memory["landing"])
+    assert episode.landing is not None
+    episode.drop_spot = (float(episode.landing[0]), float(episode.landing[1]))
     policy.predict(obs)
-    assert memory["released_by"] == "reached" and policy.phase() == "release"
+    assert episode.released_by is ReleaseCause.REACHED and policy.phase() is Phase.RELEASE
     env.close()
 
     # A spot far out of reach: the fingers carry it as far as they can, then the time-out.
     env = gym.make("palm_roll_env:GraspRoll-v0", prism="cube", mass=1.0)
     policy = ExpertPolicy(env, epsilon="impact")
     obs = _run_to_transport(env, policy)
-    memory = policy._memory[0]
-    policy.drop_spot = (0.0, -0.04)
+    episode = policy.episode(0)
+    assert episode is not None
+    episode.drop_spot = (0.0, -0.04)
     steps = 0
-    while policy.phase() == "transport":
+    while policy.phase() is Phase.TRANSPORT:
         action, _ = policy.predict(obs)
         obs, *_ = env.step(action)
         steps += 1
-    assert memory["released_by"] == "timeout" and steps > 1
-    assert np.linalg.norm(memory["slide"]) == pytest.approx(RELEASE_SLIDE_MAX)
+    assert episode.released_by is ReleaseCause.TIMEOUT and steps > 1
+    assert np.linalg.norm(episode.slide) == pytest.approx(RELEASE_SLIDE_MAX)
     env.close()
 
 
@@ -147,3 +149,13 @@ def test_a_grasp_roll_episode_lands_near_the_drop_spot() -> None:
     # Measured 4-8 mm for the 1 kg cube (mostly across the palm, toward the thumb).
     assert landing.error is not None and landing.error < 0.015
     assert landing.error_z is not None and abs(landing.error_z) < 0.01
+
+
+def test_before_a_roll_toward_the_wrist_the_release_slides_the_hand_toward_the_wrist() -> None:
+    # The landing is 1 cm short of a spot nearer the fingertips: only a backward roll's
+    # release makes up for it (the hand moves toward the wrist, -z, the object lands further
+    # toward the fingertips); otherwise it is left (a forward roll has the room).
+    short = np.array([0.0, 0.04])
+    assert release_slide(short, (0.0, 0.05))[2] == 0.0
+    slide = release_slide(short, (0.0, 0.05), gain=0.5, toward_wrist=True)
+    np.testing.assert_allclose(slide, [0.0, 0.0, -0.02])
