@@ -54,6 +54,7 @@ __all__ = [
     "Grid",
     "Policy",
     "calibrated_epsilon",
+    "catalogue_faces_grid",
     "check_controller",
     "comparison_grid",
     "controller_env_kwargs",
@@ -756,16 +757,59 @@ def generalization_grid(
     return Grid(tuple(cells), seed_list(seeds))
 
 
+#: Faces each catalogue prism is rolled by the catalogue-faces preset.
+CATALOGUE_FACE_STEPS: tuple[int, ...] = (1, 2, 3)
+
+
+def catalogue_faces_grid(
+    controllers: Sequence[str] = ("expert",),
+    seeds: int | Iterable[int] = 4,
+    *,
+    max_episode_steps: int | None = None,
+) -> Grid:
+    """Every catalogue prism rolled 1, 2 and 3 faces from every face it can rest on.
+
+    PalmRoll-v0, no vision noise, the prism's own mass and friction; the target is
+    ``(initial + k) mod n`` for k in :data:`CATALOGUE_FACE_STEPS` (k < n), kept only when the
+    prism can rest on it; the direction is left to the roll's plan (the env's default). The
+    pairs the plan rules out stay in the grid and are skipped (counted by reason) when run.
+    """
+    controllers = _unique("controllers", controllers)
+    cells = []
+    for name in prism_names():
+        prism = prism_by_name(name)
+        n = prism.n_faces
+        for initial, steps, controller in itertools.product(
+            range(n), CATALOGUE_FACE_STEPS, controllers
+        ):
+            target = (initial + steps) % n
+            if steps >= n or not (prism.is_stable(initial) and prism.is_stable(target)):
+                continue
+            cells.append(
+                Cell.make(
+                    controller,
+                    DEFAULT_ENV_ID,
+                    max_episode_steps=max_episode_steps,
+                    prism=name,
+                    initial_face=initial,
+                    target_face=target,
+                )
+            )
+    return Grid(tuple(cells), seed_list(seeds))
+
+
 #: name -> grid builder ``(controllers, seeds, max_episode_steps=...) -> Grid``.
 PRESETS: dict[str, Callable[..., Grid]] = {
     "palm": palm_grid,
     "comparison": comparison_grid,
     "generalization": generalization_grid,
+    "catalogue-faces": catalogue_faces_grid,
 }
 PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {
     "palm": PALM_CONTROLLERS,
     "comparison": COMPARISON_CONTROLLERS,
     "generalization": ("expert",),
+    "catalogue-faces": ("expert",),
 }
 #: Options only some presets take (``preset_grid(..., **options)``), by preset.
 PRESET_OPTIONS: dict[str, tuple[str, ...]] = {"generalization": ("family_seed", "family_size")}

@@ -116,3 +116,22 @@ def test_the_cli_takes_the_family_options_only_with_the_generalization_preset(
 ) -> None:
     assert main(["evaluate", "--preset", "palm", "--family-seed", "3"]) == 2
     assert "--preset generalization" in capsys.readouterr().err
+
+
+def test_the_catalogue_faces_preset_rolls_every_prism_from_every_face_it_rests_on() -> None:
+    grid = preset_grid("catalogue-faces", seeds=1)
+    for name in {c.kwargs["prism"] for c in grid.cells}:
+        prism = prism_by_name(name)
+        pairs = {
+            (c.kwargs["initial_face"], c.kwargs["target_face"])
+            for c in grid.cells
+            if c.kwargs["prism"] == name
+        }
+        expected = {
+            (i, (i + k) % prism.n_faces)
+            for i in range(prism.n_faces)
+            for k in (1, 2, 3)
+            if k < prism.n_faces and prism.is_stable(i) and prism.is_stable((i + k) % prism.n_faces)
+        }
+        assert pairs == expected
+    assert {c.kwargs["prism"] for c in grid.cells} >= {"cube", "star", "trapezoid"}
