@@ -17,7 +17,6 @@ the observed spot.
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
@@ -41,7 +40,7 @@ from palm_roll_env.constants import GRAVITY, SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism import CycleGeometry
 from palm_roll_env.roll_plan import RollDirection, roll_plan
 
-__all__ = ["NaiveTilt", "PalmExpert", "RollStrategy", "TiltPolicy", "goal_face"]
+__all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy", "goal_face"]
 
 #: The object counts as stopped (for restarting a roll that fell short) below this estimated
 #: speed (m/s), held for STALL_TIME (s).
@@ -74,34 +73,6 @@ REST_MARGIN = 0.2
 #: face would tip the object back over its other end.
 MAX_BRAKE = 0.35
 BRAKE_MARGIN = 0.1
-#: Stepwise roll (RollStrategy.STEPWISE): the palm turns at its full rate to STEP_LEAD (rad)
-#: short of the tip-over tilt, then at STEP_TIP_RATE (rad/s), so that the object passes its
-#: apex slowly; it rests on each face on the way for STEP_SETTLE (s) before the next tip.
-STEP_LEAD = 0.1
-STEP_TIP_RATE = 0.5
-STEP_SETTLE = 0.15
-#: Stepwise roll: past the apex the palm holds its tilt until the centre of mass is STEP_HOLD
-#: (rad, about the pivot) past the vertical through the pivot, or for STEP_HOLD_TIME (s), and
-#: only then goes to the tilt that stops the object on the landing face (coming down at once
-#: rocked it back onto the face it left).
-STEP_HOLD = 0.05
-STEP_HOLD_TIME = 0.3
-#: How near (rad) the palm must be to the stepwise tip's tilt command before it creeps on.
-STEP_FOLLOW = 0.02
-
-
-class RollStrategy(enum.Enum):
-    """How PalmExpert rolls over the faces between the start and the target."""
-
-    #: The paper's rule: each cycle's tilt carries the object over the next apex with the
-    #: least energy (eqs. 4-8), and stops it only on the target face.
-    ENERGY = "energy"
-    #: Quasi-static: the object is stopped on every face it can rest on, and tipped from rest
-    #: again with the palm crossing the tip-over tilt slowly.
-    STEPWISE = "stepwise"
-    #: Per pivot face, from the prism's geometry: stepwise where a face's tip-over differs
-    #: from the next resting face's (see PalmExpert.steps_at), the energy rule elsewhere.
-    AUTO = "auto"
 
 
 def goal_face(orientations: NDArray[np.float64], desired_goal: NDArray[np.float64]) -> int:
@@ -219,10 +190,6 @@ class TiltPolicy:
             "log": [],
             "epsilon": self._episode_epsilon(),
             "landing_tilt": None,
-            "planned_stop": None,
-            "ramp": None,
-            "ramp_tilt": 0.0,
-            "hold": None,
         }
 
     def _episode_epsilon(self) -> OnlineEpsilon | None:
@@ -248,7 +215,9 @@ class TiltPolicy:
         forward when that fits the hand, else backward when that does. ``prefer`` (a restart
         during the episode, e.g. back from one face past the target) is tried first. When no
         direction is reachable, the one in which every face tips over within the friction
-        bound, ``prefer`` (else forward) first.
+        bound: toward the middle of the support first when ``spot`` is given (an object that
+        rolled off the palm's wrist edge is rolled back onto it, not pushed further off), else
+        ``prefer`` (else forward) first.
         """
         if face == target:
             return 1 if prefer is None else prefer
@@ -333,15 +302,11 @@ class TiltPolicy:
             speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
             still = speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
             memory["stalled"] = memory["stalled"] + self.dt if still else 0.0
-            planned = state.resting_face == memory["planned_stop"] == tracker.base_face
-            settle = STEP_SETTLE if planned else STALL_TIME
-            if memory["stalled"] >= settle and state.resting_face != target:
+            if memory["stalled"] >= STALL_TIME and state.resting_face != target:
                 memory["stalled"] = 0.0
-                memory["planned_stop"] = None
+                memory["restarts"] += 1
                 direction = memory["direction"]
-                if not planned:
-                    memory["restarts"] += 1
-                if self.roll_back and not planned:
+                if self.roll_back:
                     # From where it rests now; one face past the target, back the other way.
                     past = state.resting_face == (target + direction) % self.n_faces
                     direction = self.roll_direction(
@@ -359,7 +324,6 @@ class TiltPolicy:
             if (
                 face != target
                 and theta != 0.0
-                and not self.steps_at(face, sign)
                 and (
                     self.flicks(face, sign, target)
                     if under_way.first
@@ -381,73 +345,20 @@ class TiltPolicy:
             ):
                 memory["theta"] = 0.0  # past the target: a flat palm brakes the most
             else:
-                face = event.landing_face
-                # A stepwise roll stops the object on each face it can rest on (the cycle
-                # that lands there is a last cycle), then tips it from rest again.
-                stop = (
-                    not event.first
-                    and self.prism.is_stable(face)
-                    and self.steps_at(face, direction)
-                )
-                memory["planned_stop"] = face if stop else None
                 memory["theta"] = direction * self._cycle_tilt(
                     event,
-                    face if stop else target,
+                    target,
                     direction * state.palm_tilt,
                     memory["restarts"],
                     self.epsilon_estimate(memory, event.landing_face),
                     tracker.noise_free,
                 )
-            ramped = memory["ramp"] is not None
-            memory["ramp"] = None
-            memory["hold"] = None
-            if ramped and memory["planned_stop"] is not None:
-                pivot = (event.landing_face - direction) % self.n_faces
-                memory["hold"] = (direction, pivot, state.palm_tilt, 0.0)
-            if (
-                event.first
-                and event.landing_face != target
-                and self.steps_at(event.landing_face, direction)
-            ):
-                tip = tip_over_tilt(self.geometry(event.landing_face, direction).phi1)
-                memory["ramp"] = (direction, tip - STEP_LEAD)
-                memory["ramp_tilt"] = direction * state.palm_tilt
             memory["log"].append((state.kinetic_energy, event, memory["theta"]))
             memory["landing_tilt"] = None
-        if memory["ramp"] is not None:
-            # The stepwise tip: at the full rate to STEP_LEAD short of the tip-over, then at
-            # STEP_TIP_RATE up to the cycle's tilt, so that the object creeps over its apex.
-            sign, floor = memory["ramp"]
-            tilt = max(memory["ramp_tilt"], floor)
-            if sign * state.palm_tilt >= tilt - STEP_FOLLOW:
-                tilt += STEP_TIP_RATE * self.dt
-            memory["ramp_tilt"] = min(tilt, sign * memory["theta"])
-            return float(sign * memory["ramp_tilt"])
-        if memory["hold"] is not None:
-            sign, pivot, held, waited = memory["hold"]
-            if waited < STEP_HOLD_TIME and self._past_apex_by(state, pivot, sign) < STEP_HOLD:
-                memory["hold"] = (sign, pivot, held, waited + self.dt)
-                return float(held)
-            memory["hold"] = None
         return memory["theta"]
-
-    def _past_apex_by(self, state: ObjectState, face: int, sign: int) -> float:
-        """How far (rad) the object tipping off ``face`` (rolling ``sign``) has turned about its
-        pivot past the apex, where its centre of mass is over the pivot: its turn relative to
-        the palm (from resting on ``face``) less ``tip_over_tilt(phi1) - tilt``."""
-        rot_in_hand = state.palm_rot.T @ state.rot
-        turned = math.atan2(rot_in_hand[2, 1], rot_in_hand[1, 1])
-        psi = sign * math.remainder(turned - self._orientations[face], 2 * math.pi)
-        tip = tip_over_tilt(self.geometry(face, sign).phi1)
-        return psi - (tip - sign * state.palm_tilt)
 
     def flicks(self, face: int, direction: int, target: int) -> bool:
         """Whether tipping off ``face`` counts on the palm's own turn (PalmExpert's choice)."""
-        return False
-
-    def steps_at(self, face: int, direction: int) -> bool:
-        """Whether the object rests on ``face`` and is tipped off it slowly from rest
-        (PalmExpert's choice, RollStrategy.STEPWISE)."""
         return False
 
     def anticipates(self, face: int, direction: int) -> bool:
@@ -584,14 +495,8 @@ class PalmExpert(TiltPolicy):
         velocity_window: int = 15,
         stop_at: str = "flat",
         roll_back: bool = True,
-        strategy: str | RollStrategy = RollStrategy.ENERGY,
     ) -> None:
         super().__init__(env, velocity_window)
-        try:
-            self.strategy = RollStrategy(strategy)
-        except ValueError:
-            allowed = ", ".join(repr(s.value) for s in RollStrategy)
-            raise ValueError(f"strategy={strategy!r} is not allowed; choose {allowed}") from None
         self.roll_back = roll_back
         self.margins = margins or TiltMargins()
         if stop_at not in ("nearest", "flat"):
@@ -657,19 +562,6 @@ class PalmExpert(TiltPolicy):
             return False  # at the friction bound the kick slips more than it tips (mu = 1)
         return nxt == target or there < here - FLICK_GAP
 
-    def steps_at(self, face: int, direction: int) -> bool:
-        """Whether the object is stopped on ``face`` and tipped off it slowly from rest.
-
-        RollStrategy.STEPWISE: every face; ENERGY: none; AUTO: see the class docstring.
-        """
-        if self.strategy is RollStrategy.STEPWISE:
-            return True
-        if self.strategy is RollStrategy.ENERGY:
-            return False
-        tip = tip_over_tilt(self.geometry(face, direction).phi1)
-        cap = allowed_tilt_range(self.mu, self.margins)[1]
-        return tip < cap - FLICK_GAP and not self.anticipates(face, direction)
-
     def next_resting_face(self, face: int, direction: int) -> int:
         """The first face after ``face`` in ``direction`` that the prism can rest on."""
         n = self.n_faces
@@ -706,13 +598,7 @@ class PalmExpert(TiltPolicy):
         last = not event.first and face == target
         margins = self.margins
         geometry = self.geometry(face, -1 if event.backward else 1)
-        sign = -1 if event.backward else 1
-        if (
-            event.first
-            and noise_free
-            and not self.steps_at(face, sign)
-            and self.flicks(face, sign, target)
-        ):
+        if event.first and noise_free and self.flicks(face, -1 if event.backward else 1, target):
             # Eq. 8 with the energy the palm's own turn gives the object: resting on the face
             # it turns with the palm at the rate limit, and when the palm stops the object
             # keeps turning about its pivot r1, with 1/2 (Ic + m d1^2) rate^2 if it kept it

@@ -24,6 +24,7 @@ from controllers.palm_policies import (
 )
 from controllers.palm_tilt import allowed_tilt_range
 from palm_roll_env.catalogue import get_prism
+from palm_roll_env.constants import SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism_family import random_prism
 from palm_roll_env.roll_plan import roll_plan
 
@@ -284,6 +285,18 @@ def test_a_target_behind_the_start_is_reached_rolling_toward_the_wrist() -> None
     assert plan.reachable and plan.direction.sign == -1
     assert policy.roll_direction(1, 0, (0.0, 0.03)) == -1
     assert policy.roll_direction(0, 1, (0.0, -0.027)) == 1
+
+
+def test_an_object_off_the_support_is_rolled_back_toward_its_middle() -> None:
+    # Beyond the palm's wrist edge (or the fingers' end) no plan fits; the fallback rolls
+    # toward the middle of the support, whichever way the restart would have preferred.
+    env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=2)
+    policy = PalmExpert(env)
+    wrist, tips = (0.0, SUPPORT_START - 0.02), (0.0, SUPPORT_END + 0.02)
+    assert not roll_plan(policy.prism, 0, 2, wrist).reachable
+    assert not roll_plan(policy.prism, 0, 2, tips).reachable
+    assert policy.roll_direction(0, 2, wrist, prefer=-1) == 1
+    assert policy.roll_direction(0, 2, tips, prefer=1) == -1
 
 
 def test_a_backward_cycle_is_the_forward_cycle_mirrored() -> None:
