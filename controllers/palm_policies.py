@@ -36,7 +36,7 @@ from controllers.palm_tilt import (
     tilt_for_next_cycle,
     tip_over_tilt,
 )
-from palm_roll_env.constants import GRAVITY
+from palm_roll_env.constants import GRAVITY, SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism import CycleGeometry
 from palm_roll_env.roll_plan import RollDirection, roll_plan
 
@@ -215,7 +215,9 @@ class TiltPolicy:
         forward when that fits the hand, else backward when that does. ``prefer`` (a restart
         during the episode, e.g. back from one face past the target) is tried first. When no
         direction is reachable, the one in which every face tips over within the friction
-        bound, ``prefer`` (else forward) first.
+        bound: toward the middle of the support first when ``spot`` is given (an object that
+        rolled off the palm's wrist edge is rolled back onto it, not pushed further off), else
+        ``prefer`` (else forward) first.
         """
         if face == target:
             return 1 if prefer is None else prefer
@@ -231,6 +233,11 @@ class TiltPolicy:
         if plan is not None and plan.reachable:
             return plan.direction.sign
         signs = (1, -1) if prefer is None else (prefer, -prefer)
+        if spot is not None and math.isfinite(spot[1]):
+            # No plan fits from here (e.g. the object rolled off the palm's wrist edge): roll
+            # toward the middle of the support first, never further off it.
+            toward_middle = 1 if spot[1] < 0.5 * (SUPPORT_START + SUPPORT_END) else -1
+            signs = (toward_middle, -toward_middle)
         for sign in signs:
             if self._tips_within_reach(face, target, sign):
                 return sign
