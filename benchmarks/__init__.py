@@ -4,6 +4,7 @@ The command line is ``palm-roll-bench`` (:mod:`benchmarks.cli`); the pieces are:
 
 * :mod:`benchmarks.grid` -- cells (controller x environment keywords) x seeds, the presets and
   the controller registry;
+* :mod:`benchmarks.results` -- the results format: a row's columns, the files' reader and writer;
 * :mod:`benchmarks.evaluate` -- one episode to one result row, a grid to a results file;
 * :mod:`benchmarks.report` -- the markdown success-rate table;
 * :mod:`benchmarks.fig7` -- the paper's Fig. 7, palm tilt over time.
@@ -11,7 +12,7 @@ The command line is ``palm-roll-bench`` (:mod:`benchmarks.cli`); the pieces are:
 
 from __future__ import annotations
 
-from benchmarks.evaluate import ROW_COLUMNS, EpisodeError, run_episode, run_grid
+from benchmarks.evaluate import EpisodeError, run_episode, run_grid
 from benchmarks.fig7 import fig7, run_fig7
 from benchmarks.grid import (
     CONTROLLERS,
@@ -24,7 +25,8 @@ from benchmarks.grid import (
     product_grid,
     register_controller,
 )
-from benchmarks.report import load_rows, success_table
+from benchmarks.report import success_table
+from benchmarks.results import ROW_COLUMNS, ResultRow, read_results
 
 __all__ = [
     "CONTROLLERS",
@@ -34,11 +36,12 @@ __all__ = [
     "ControllerUnavailableError",
     "EpisodeError",
     "Grid",
+    "ResultRow",
     "fig7",
-    "load_rows",
     "make_controller",
     "preset_grid",
     "product_grid",
+    "read_results",
     "register_controller",
     "run_episode",
     "run_fig7",

@@ -51,6 +51,7 @@ from benchmarks.grid import (
 from benchmarks.ray_backend import add_arguments as add_backend_arguments
 from benchmarks.ray_backend import run_grid_backend
 from benchmarks.report import success_table, write_report
+from benchmarks.results import read_results
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.registration import ENVIRONMENTS
 
@@ -357,9 +358,8 @@ def _report(args: argparse.Namespace) -> None:
     table = write_report(args.results, args.out)
     if args.plots is not None:
         from benchmarks.plots import plot_success
-        from benchmarks.report import load_rows
 
-        print(f"wrote {plot_success(load_rows(args.results), args.plots)}", file=sys.stderr)
+        print(f"wrote {plot_success(read_results(args.results), args.plots)}", file=sys.stderr)
     if args.out is None:
         print(table, end="")
 

@@ -21,25 +21,21 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
-import json
 import os
 import sys
 from collections.abc import Iterator
-from contextlib import ExitStack
 from pathlib import Path
 from typing import IO, Any
 
 from benchmarks.evaluate import (
     EpisodeError,
     Progress,
-    csv_cell,
-    row_columns,
     run_episode,
     run_grid,
     skipped_row,
 )
 from benchmarks.grid import CONTROLLERS, Cell, ControllerSpec, Grid, register_controller
+from benchmarks.results import open_results, row_columns
 
 __all__ = ["add_arguments", "ray_available", "run_grid_backend", "run_grid_ray", "uses_ray"]
 
@@ -151,7 +147,8 @@ def run_grid_ray(
             already initialised in this process, or starts a local one (shut down afterwards).
         num_cpus: CPUs of a local instance this call starts (None: all).
         batch_size: Seeds per task (one cell each); None picks ``ceil(seeds / 4)`` up to 8.
-        jsonl: Write each row as a JSON line here as it finishes (overwritten).
+        jsonl: Write each row as a JSON line here as it finishes (overwritten; each row
+            flushed and synced, :func:`benchmarks.results.open_results`).
         csv_path: Write each row to this CSV file too.
         progress: Stream of the progress line; None for silence.
         runtime_env: Ray runtime environment of the job, when this call initialises Ray; by
@@ -177,24 +174,12 @@ def run_grid_ray(
     rows: list[dict[str, Any]] = []
     meter = Progress(len(grid), progress)
     try:
-        with ExitStack() as stack:
-            out_json = out_csv = None
-            if jsonl is not None:
-                Path(jsonl).parent.mkdir(parents=True, exist_ok=True)
-                out_json = stack.enter_context(open(jsonl, "w", encoding="utf-8"))
-            if csv_path is not None:
-                Path(csv_path).parent.mkdir(parents=True, exist_ok=True)
-                handle = stack.enter_context(open(csv_path, "w", encoding="utf-8", newline=""))
-                out_csv = (handle, csv.DictWriter(handle, fieldnames=columns))
-                out_csv[1].writeheader()
+        json_file = None if jsonl is None else Path(jsonl)
+        csv_file = None if csv_path is None else Path(csv_path)
+        with open_results(json_file, csv_file, columns) as out:
             for row in _iter_rows(ray, grid, batch_size, controllers):
                 rows.append(row)
-                if out_json is not None:
-                    out_json.write(json.dumps(row) + "\n")
-                    out_json.flush()
-                if out_csv is not None:
-                    out_csv[1].writerow({k: csv_cell(row.get(k)) for k in columns})
-                    out_csv[0].flush()
+                out.write(row)
                 meter.update(row)
     finally:
         if started:

@@ -7,22 +7,20 @@ other env keyword that varies in the results), one column per controller, side b
 Episodes skipped because the roll's plan rules their face pair out (``end_reason``
 "unreachable") are left out of the rates and counted by reason in a line under the table.
 Rows come from :func:`benchmarks.evaluate.run_grid` or from its results file
-(:func:`load_rows`: JSON lines or CSV).
+(:func:`benchmarks.results.read_results`: JSON lines or CSV).
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.evaluate import OUTCOME_COLUMNS, UNREACHABLE, skip_summary
 from benchmarks.grid import controller_names
+from benchmarks.results import OUTCOME_COLUMNS, UNREACHABLE, read_results, skip_summary
 
-__all__ = ["load_rows", "success_table", "write_report"]
+__all__ = ["success_table", "write_report"]
 
 #: Configuration columns always shown, with their headers.
 _SHOWN: tuple[tuple[str, str], ...] = (
@@ -34,53 +32,6 @@ _SHOWN: tuple[tuple[str, str], ...] = (
 )
 #: Columns that are outcomes or bookkeeping, never part of a configuration.
 _OUTCOMES = OUTCOME_COLUMNS | {"controller", "seed"}
-_BOOLS = {"True": True, "False": False, "true": True, "false": False}
-
-
-def _csv_value(text: str) -> Any:
-    """A CSV field back to the value it was written from."""
-    if text == "":
-        return None
-    if text in _BOOLS:
-        return _BOOLS[text]
-    if text.startswith("["):
-        return json.loads(text)
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
-def load_rows(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """The rows of a results file: ``.jsonl``/``.json`` (one object a line) or ``.csv``."""
-    file = Path(path)
-    if not file.is_file():
-        raise ValueError(f"results file {str(file)!r} does not exist")
-    suffix = file.suffix.lower()
-    with open(file, encoding="utf-8", newline="") as handle:
-        if suffix in (".jsonl", ".json", ".ndjson"):
-            rows = []
-            for number, line in enumerate(handle, 1):
-                if not line.strip():
-                    continue
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise ValueError(f"{file}:{number} is not a JSON line: {exc}") from None
-                if not isinstance(row, dict):
-                    raise ValueError(f"{file}:{number} is not a JSON object")
-                rows.append(row)
-        elif suffix == ".csv":
-            rows = [{k: _csv_value(v) for k, v in r.items()} for r in csv.DictReader(handle)]
-        else:
-            raise ValueError(f"results file {str(file)!r} must end in .jsonl or .csv")
-    for row in rows:
-        for column in ("controller", "success"):
-            if column not in row:
-                raise ValueError(f"results file {str(file)!r} has rows without {column!r}")
-    return rows
 
 
 def _key(value: Any) -> Any:
@@ -187,7 +138,7 @@ def _rate(counts: Sequence[int]) -> str:
 
 def write_report(results: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> str:
     """The table of a results file; also written to ``out`` when given."""
-    table = success_table(load_rows(results))
+    table = success_table(read_results(results))
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         Path(out).write_text(table, encoding="utf-8")

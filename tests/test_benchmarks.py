@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from benchmarks import cli
-from benchmarks.evaluate import END_REASONS, ROW_COLUMNS, run_episode, run_grid
+from benchmarks.evaluate import run_episode, run_grid
 from benchmarks.fig7 import FIG7_CASES, fig7
 from benchmarks.grid import (
     CONTROLLERS,
@@ -30,7 +30,8 @@ from benchmarks.grid import (
     product_grid,
     register_controller,
 )
-from benchmarks.report import load_rows, success_table
+from benchmarks.report import success_table
+from benchmarks.results import END_REASONS, ROW_COLUMNS, read_results
 from palm_roll_env.catalogue import get_prism
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -132,8 +133,8 @@ def test_rows_have_the_documented_columns(serial_run: tuple[list[dict[str, Any]]
 
 def test_results_files_hold_every_row(serial_run: tuple[list[dict[str, Any]], Any]) -> None:
     rows, out = serial_run
-    from_jsonl = load_rows(out / "r.jsonl")
-    from_csv = load_rows(out / "r.csv")
+    from_jsonl = read_results(out / "r.jsonl")
+    from_csv = read_results(out / "r.csv")
     assert from_jsonl == rows
     assert _without_wall(from_csv) == _without_wall(rows)
 
@@ -154,7 +155,7 @@ def test_two_workers_give_the_rows_of_one(
     stream = io.StringIO()
     parallel = run_grid(_tiny_grid(), 2, jsonl=tmp_path / "p.jsonl", progress=stream)
     assert _without_wall(parallel) == _without_wall(rows)
-    assert len(load_rows(tmp_path / "p.jsonl")) == 4
+    assert len(read_results(tmp_path / "p.jsonl")) == 4
     assert "4/4 episodes" in stream.getvalue()
 
 
@@ -168,14 +169,14 @@ def test_report_puts_controllers_side_by_side(
     assert lines[0].endswith("| expert | naive |")
     assert len(lines) == 2 + 1 + 1  # header, rule, one configuration, totals
     assert lines[2].startswith("| cube | 1 |")
-    assert success_table(load_rows(out / "r.csv")) == table
+    assert success_table(read_results(out / "r.csv")) == table
 
 
 def test_report_rejects_an_unknown_file_type(tmp_path: Path) -> None:
     path = tmp_path / "r.txt"
     path.write_text("{}\n")
     with pytest.raises(ValueError, match=r"\.jsonl or \.csv"):
-        load_rows(path)
+        read_results(path)
 
 
 def test_cli_evaluate_then_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks.cli import main
-from benchmarks.evaluate import SKIP_COLUMN, UNREACHABLE, read_results, run_grid
+from benchmarks.evaluate import run_grid
 from benchmarks.grid import (
     GENERALIZATION_NOISE,
     Cell,
@@ -18,6 +18,7 @@ from benchmarks.grid import (
     preset_grid,
 )
 from benchmarks.report import success_table
+from benchmarks.results import SKIP_COLUMN, UNREACHABLE, read_results
 from palm_roll_env.prism_family import prism_by_name
 
 

@@ -20,15 +20,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from benchmarks import evaluate
-from benchmarks.evaluate import (
-    ROW_COLUMNS,
-    episode_key,
-    read_results,
-    run_episode,
-    run_grid,
-)
+from benchmarks import evaluate, results
+from benchmarks.evaluate import run_episode, run_grid
 from benchmarks.grid import Cell, Grid, product_grid
+from benchmarks.results import ROW_COLUMNS, episode_key, read_results
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.palm_roll import PalmRollEnv
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
@@ -79,16 +74,16 @@ def test_every_row_is_flushed_and_synced_as_it_finishes(
 ) -> None:
     synced: list[int] = []
     real_fsync = os.fsync
-    monkeypatch.setattr(evaluate.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    monkeypatch.setattr(results.os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
     path = tmp_path / "r.jsonl"
     lines_at_sync: list[int] = []
-    real_sync = evaluate._sync
+    real_sync = results._sync
 
     def sync(handle: Any) -> None:
         real_sync(handle)
         lines_at_sync.append(len(path.read_text().splitlines()))
 
-    monkeypatch.setattr(evaluate, "_sync", sync)
+    monkeypatch.setattr(results, "_sync", sync)
     run_grid(_small_grid(), 1, jsonl=path, progress=None)
     # One sync when the file is opened, then one per row, each after that row is on disk.
     assert lines_at_sync == [0, 1, 2, 3, 4]

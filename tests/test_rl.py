@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from benchmarks import baselines
-from benchmarks.evaluate import END_REASONS, run_episode, run_grid
+from benchmarks.evaluate import run_episode, run_grid
 from benchmarks.grid import (
     CONTROLLERS,
     Cell,
@@ -23,6 +23,7 @@ from benchmarks.grid import (
     controller_env_kwargs,
     product_grid,
 )
+from benchmarks.results import END_REASONS
 from benchmarks.rl_config import RLConfig, get_config
 from benchmarks.train import CURVE_COLUMNS, EVAL_COLUMNS, train
 
