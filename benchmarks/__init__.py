@@ -2,8 +2,9 @@
 
 The command line is ``palm-roll-bench`` (:mod:`benchmarks.cli`); the pieces are:
 
-* :mod:`benchmarks.grid` -- cells (controller x environment keywords) x seeds, the presets and
-  the controller registry;
+* :mod:`benchmarks.registry` -- the controllers by name (the RL baselines of
+  :mod:`benchmarks.baselines` register when this package is imported);
+* :mod:`benchmarks.grid` -- cells (controller x environment keywords) x seeds, the presets;
 * :mod:`benchmarks.results` -- the results format: a row's columns, the files' reader and writer;
 * :mod:`benchmarks.evaluate` -- one episode to one result row, a grid to a results file;
 * :mod:`benchmarks.report` -- the markdown success-rate table;
@@ -12,17 +13,15 @@ The command line is ``palm-roll-bench`` (:mod:`benchmarks.cli`); the pieces are:
 
 from __future__ import annotations
 
+# The shipped RL baselines ("ppo", "sac", "bc") register themselves in the controller registry.
+import benchmarks.baselines  # noqa: F401
 from benchmarks.evaluate import EpisodeError, run_episode, run_grid
 from benchmarks.fig7 import fig7, run_fig7
-from benchmarks.grid import (
+from benchmarks.grid import PRESETS, Cell, Grid, preset_grid, product_grid
+from benchmarks.registry import (
     CONTROLLERS,
-    PRESETS,
-    Cell,
     ControllerUnavailableError,
-    Grid,
     make_controller,
-    preset_grid,
-    product_grid,
     register_controller,
 )
 from benchmarks.report import success_table

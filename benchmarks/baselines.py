@@ -1,16 +1,17 @@
 """The shipped baselines as controllers of the evaluation grid: ``"ppo"``, ``"sac"``, ``"bc"``.
 
-Importing this module registers them in :data:`benchmarks.grid.CONTROLLERS`; each loads
+Importing this module (the ``benchmarks`` package does) registers them in
+:data:`benchmarks.registry.CONTROLLERS`; each loads
 ``benchmarks/models/<algo>_palmroll.zip`` (made by :mod:`benchmarks.train`; the command, seed,
 budget and learning curves sit next to it as ``<algo>_palmroll.json`` / ``_curve.csv`` /
 ``_eval.csv`` / ``_curve.png``). ``bc`` is behaviour cloning of the cycle-mode expert: an SB3
 PPO policy fitted to demonstrations, loaded with ``PPO.load``. The controllers' check raises
-:class:`~benchmarks.grid.ControllerUnavailableError` when the model file or stable-baselines3
+:class:`~benchmarks.registry.ControllerUnavailableError` when the model file or stable-baselines3
 is missing, so ``evaluate`` reports them as unavailable instead of failing mid-grid.
 
 Each model acts in the action mode it was trained in: the ``action_mode`` of the env keywords
 in its ``.json`` (``"cycle"`` for the shipped ones: one tilt per contact cycle), which the grid
-lays over every cell's keywords (:attr:`benchmarks.grid.ControllerSpec.env_kwargs`). They act
+lays over every cell's keywords (:attr:`benchmarks.registry.ControllerSpec.env_kwargs`). They act
 in any PalmRoll-v0 configuration with those spaces (another prism, mass, friction, noise), and
 refuse an environment whose spaces differ.
 
@@ -31,7 +32,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from benchmarks.grid import ControllerUnavailableError, Policy, register_controller
+from benchmarks.registry import ControllerUnavailableError, Policy, register_controller
 
 __all__ = [
     "BASELINES",

@@ -40,16 +40,14 @@ from benchmarks.grid import (
     GENERALIZATION_FAMILY_SIZE,
     PRESET_CONTROLLERS,
     PRESETS,
-    ControllerUnavailableError,
     Grid,
-    check_controller,
-    controller_names,
     preset_grid,
     product_grid,
     seed_list,
 )
 from benchmarks.ray_backend import add_arguments as add_backend_arguments
 from benchmarks.ray_backend import run_grid_backend
+from benchmarks.registry import ControllerUnavailableError, check_controller, controller_names
 from benchmarks.report import success_table, write_report
 from benchmarks.results import read_results
 from palm_roll_env.catalogue import prism_names

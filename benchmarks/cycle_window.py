@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import calibrated_epsilon
+from benchmarks.registry import calibrated_epsilon
 from controllers.cycle_expert import CycleExpert
 
 __all__ = ["RULES", "main", "play", "sweep"]

@@ -336,7 +336,7 @@ def run_demo(
     """Play one episode of ``controller`` and write its video and tilt plot.
 
     Args:
-        controller: A name of :data:`benchmarks.grid.CONTROLLERS`.
+        controller: A name of :data:`benchmarks.registry.CONTROLLERS`.
         env_id: Gymnasium id.
         env_kwargs: ``gymnasium.make`` keywords; default cube, face 0 -> 2.
         seed: Reset seed.
@@ -360,7 +360,8 @@ def run_demo(
 
     import palm_roll_env  # noqa: F401  (registers the environments)
     from benchmarks.evaluate import run_episode
-    from benchmarks.grid import Cell, check_controller
+    from benchmarks.grid import Cell
+    from benchmarks.registry import check_controller
 
     if frame_every < 1:
         raise ValueError(f"frame_every={frame_every!r} must be >= 1")
@@ -440,7 +441,7 @@ def run_demo(
 
 def add_parser(subparsers: Any) -> None:
     """Add the ``demo`` subcommand to an argparse ``subparsers`` object."""
-    from benchmarks.grid import controller_names
+    from benchmarks.registry import controller_names
 
     parser = subparsers.add_parser(
         "demo",

@@ -45,13 +45,8 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import (
-    Cell,
-    Grid,
-    controller_env_kwargs,
-    make_controller,
-    prepare_controllers,
-)
+from benchmarks.grid import Cell, Grid, prepare_controllers
+from benchmarks.registry import controller_env_kwargs, make_controller
 from benchmarks.results import (
     UNREACHABLE,
     Finished,
@@ -110,7 +105,7 @@ def skipped_row(cell: Cell, seed: int) -> dict[str, Any] | None:
 
 def make_env(cell: Cell) -> gym.Env[Any, Any]:
     """``gymnasium.make`` of the cell's environment, with the keywords its controller needs
-    (:func:`benchmarks.grid.controller_env_kwargs`: cycle mode, say) laid over the cell's."""
+    (:func:`benchmarks.registry.controller_env_kwargs`: cycle mode, say) laid over the cell's."""
     kwargs = {**cell.kwargs, **controller_env_kwargs(cell.controller)}
     return gym.make(cell.env_id, max_episode_steps=cell.max_episode_steps, **kwargs)
 

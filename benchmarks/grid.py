@@ -1,42 +1,38 @@
 """The evaluation grid: cells (controller x environment configuration) crossed with seeds.
 
-A :class:`Cell` names a controller of :data:`CONTROLLERS`, a Gymnasium environment id and the
-keyword arguments given to ``gymnasium.make`` (``prism``, ``initial_face``, ``target_face``,
-``mass``, ``friction``, ``vision_noise_std``, ``com_offset``, ...). A :class:`Grid` is a tuple
-of cells and a tuple of seeds; every cell runs once per seed.
+A :class:`Cell` names a controller of :data:`benchmarks.registry.CONTROLLERS`, a Gymnasium
+environment id and the keyword arguments given to ``gymnasium.make`` (``prism``,
+``initial_face``, ``target_face``, ``mass``, ``friction``, ``vision_noise_std``,
+``com_offset``, ...). A :class:`Grid` is a tuple of cells and a tuple of seeds; every cell runs
+once per seed.
 
 Grids come from lists per axis (:func:`product_grid`, a cartesian product, as the command
 line builds them) or from a named preset (:data:`PRESETS`; ``"palm"`` is the paper's grid).
 
-Controllers are made by name from the environment they act in (:func:`make_controller`);
-:func:`register_controller` adds more (an RL baseline loaded from a file, say). Registration
-happens in the process that imports the registering module: evaluation workers are forked
-from it by default, so they see it too.
+The controllers are named in :mod:`benchmarks.registry`.
 """
 
 from __future__ import annotations
 
-import functools
-import importlib
 import itertools
 import math
 import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from benchmarks.registry import controller_spec
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import family_name, prism_by_name
-from palm_roll_env.roll_env import RollEnv, prior_prism, simulated_object
+from palm_roll_env.roll_env import RollEnv, simulated_object
 from palm_roll_env.roll_plan import RollDirection, RollPlan
 
 __all__ = [
     "COMPARISON_CONTROLLERS",
-    "CONTROLLERS",
     "DEFAULT_ENV_ID",
     "GENERALIZATION_FAMILY_SEED",
     "GENERALIZATION_FAMILY_SIZE",
@@ -49,254 +45,30 @@ __all__ = [
     "PRESET_CONTROLLERS",
     "PRESET_OPTIONS",
     "Cell",
-    "ControllerSpec",
-    "ControllerUnavailableError",
     "Grid",
-    "Policy",
-    "calibrated_epsilon",
     "catalogue_faces_grid",
-    "check_controller",
     "comparison_grid",
-    "controller_env_kwargs",
-    "controller_names",
     "generalization_grid",
-    "make_controller",
     "palm_grid",
     "prepare_controllers",
     "preset_grid",
     "product_grid",
-    "register_controller",
     "seed_list",
 ]
 
 DEFAULT_ENV_ID = "PalmRoll-v0"
 
 
-# --- controllers ----------------------------------------------------------------------------
-class Policy(Protocol):
-    """What the evaluation needs of a controller: stable-baselines3's ``predict``, ``reset``."""
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]: ...
-
-    def reset(self) -> None: ...
-
-
-PolicyFactory = Callable[[gym.Env[Any, Any]], Policy]
-
-
-class ControllerUnavailableError(ValueError):
-    """A registered controller cannot be built here (a missing optional piece)."""
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """A named controller: how to build it from an env, and whether it can be built here.
-
-    Args:
-        factory: ``factory(env) -> policy``.
-        description: One line for ``--help`` and reports.
-        check: Raises :class:`ControllerUnavailableError` when the controller cannot be built
-            in this installation; None when it always can.
-        prepare: ``prepare(cell)`` does, in this process, the work the controller caches per
-            process for ``cell`` (a calibration, say), so that evaluation workers forked
-            afterwards inherit it instead of each doing it again; None when there is none.
-        env_kwargs: ``gymnasium.make`` keywords the controller's environment needs, as
-            ``(name, value)`` pairs, laid over every cell's (``(("action_mode", "cycle"),)``
-            for a controller that acts through cycle actions).
-    """
-
-    factory: PolicyFactory
-    description: str
-    check: Callable[[], None] | None = None
-    prepare: Callable[[Cell], None] | None = None
-    env_kwargs: tuple[tuple[str, Any], ...] = ()
-
-
-def _calibration_function() -> Callable[[PrismSpec], Any]:
-    """``benchmarks.epsilon_loop.calibrate_epsilon_in_loop``, imported when first needed."""
-    try:
-        module = importlib.import_module("benchmarks.epsilon_loop")
-        return module.calibrate_epsilon_in_loop  # type: ignore[no-any-return]
-    except (ImportError, AttributeError) as exc:
-        raise ControllerUnavailableError(
-            "controller 'expert-calibrated' needs "
-            "benchmarks.epsilon_loop.calibrate_epsilon_in_loop, which is not available "
-            f"({exc})"
-        ) from None
-
-
-@functools.lru_cache(maxsize=64)
-def calibrated_epsilon(prism: PrismSpec) -> tuple[float, ...]:
-    """The simulator-calibrated epsilon of each landing face of ``prism`` (cached per process).
-
-    Calls ``benchmarks.epsilon_loop.calibrate_epsilon_in_loop(prism)`` (the epsilon that makes
-    eqs. 1-3 predict the expert's own apexes), which keeps its own cache on disk.
-
-    Raises:
-        ControllerUnavailableError: if the calibration module is not available.
-    """
-    return tuple(_calibration_function()(prism).per_face)
-
-
-def _prepare_calibrated(cell: Cell) -> None:
-    """The calibration :func:`_expert_calibrated` asks for in ``cell``'s env, done here.
-
-    Skipped for a randomised cell (each episode's prior is the object drawn at its reset) and
-    for arguments the env refuses (the episode reports those).
-    """
-    kwargs = cell.kwargs
-    if kwargs.get("randomize") is not None:
-        return
-    try:
-        simulated = simulated_object(
-            cell.prism_spec(), kwargs.get("mass"), kwargs.get("friction"), kwargs.get("com_offset")
-        )
-        calibrated_epsilon(prior_prism(simulated, kwargs.get("prior_mass")))
-    except ValueError:  # bad arguments, or ControllerUnavailableError: the episodes say so
-        return
-
-
-def prepare_controllers(cells: Iterable[Cell]) -> None:
-    """Run the ``prepare`` of each distinct cell's controller (see :class:`ControllerSpec`)."""
-    for cell in dict.fromkeys(cells):
-        prepare = _spec(cell.controller).prepare
-        if prepare is not None:
-            prepare(cell)
-
-
-def _expert(epsilon: str) -> PolicyFactory:
-    def factory(env: gym.Env[Any, Any]) -> Policy:
-        from controllers.palm_policies import PalmExpert
-
-        return PalmExpert(env, epsilon=epsilon)
-
-    return factory
-
-
-def _expert_calibrated(env: gym.Env[Any, Any]) -> Policy:
-    from controllers.palm_policies import PalmExpert
-
-    value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
-    return PalmExpert(env, epsilon=value)
-
-
-def _full_expert(corrections: bool) -> PolicyFactory:
-    def factory(env: gym.Env[Any, Any]) -> Policy:
-        from controllers.expert_policy import ExpertPolicy
-
-        return ExpertPolicy(env, corrections=corrections)
-
-    return factory
-
-
-def _naive(env: gym.Env[Any, Any]) -> Policy:
-    from controllers.palm_policies import NaiveTilt
-
-    return NaiveTilt(env)
-
-
-def _cycle_expert(env: gym.Env[Any, Any]) -> Policy:
-    from controllers.cycle_expert import CycleExpert
-
-    value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
-    return CycleExpert(env, epsilon="calibrated", epsilon_value=value)
-
-
-def _check_calibration() -> None:
-    _calibration_function()
-
-
-#: name -> controller; extend with :func:`register_controller`.
-CONTROLLERS: dict[str, ControllerSpec] = {
-    "expert": ControllerSpec(
-        _expert("online"), "PalmExpert, epsilon learned online from the episode (the default)"
-    ),
-    "expert-calibrated": ControllerSpec(
-        _expert_calibrated,
-        "PalmExpert, epsilon calibrated offline in its own closed loop (benchmarks.epsilon_loop)",
-        _check_calibration,
-        _prepare_calibrated,
-    ),
-    "expert-impact": ControllerSpec(
-        _expert("impact"), "PalmExpert, rigid-impact epsilon (1/16 for a cube)"
-    ),
-    "expert-paper": ControllerSpec(_expert("paper"), "PalmExpert, the paper's epsilon 0.5"),
-    "naive": ControllerSpec(_naive, "NaiveTilt: each cycle tilt just above 90 deg - phi1"),
-    "expert-cycle": ControllerSpec(
-        _cycle_expert,
-        "CycleExpert: the paper's rule through cycle actions (action_mode='cycle')",
-        _check_calibration,
-        _prepare_calibrated,
-        (("action_mode", "cycle"),),
-    ),
-    # The full expert rolls with PalmExpert's online epsilon (its default).
-    "expert-grasp": ControllerSpec(
-        _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
-    ),
-    "expert-grasp-nocorr": ControllerSpec(
-        _full_expert(False), "ExpertPolicy with the finger corrections switched off"
-    ),
-}
-
-
-def register_controller(
-    name: str,
-    factory: PolicyFactory,
-    description: str = "",
-    check: Callable[[], None] | None = None,
-    *,
-    replace: bool = False,
-    prepare: Callable[[Cell], None] | None = None,
-    env_kwargs: Mapping[str, Any] | None = None,
-) -> None:
-    """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`;
-    ``env_kwargs``: the env keywords it needs (see :class:`ControllerSpec`)."""
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"controller name must be a non-empty string, got {name!r}")
-    if name in CONTROLLERS and not replace:
-        raise ValueError(f"controller {name!r} is already registered (pass replace=True)")
-    pairs = tuple(sorted((env_kwargs or {}).items()))
-    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare, pairs)
-
-
-def controller_env_kwargs(name: str) -> dict[str, Any]:
-    """The ``gymnasium.make`` keywords controller ``name`` needs (laid over a cell's)."""
-    return dict(_spec(name).env_kwargs)
-
-
-def controller_names() -> tuple[str, ...]:
-    """The registered controller names, in registration order."""
-    return tuple(CONTROLLERS)
-
-
-def _spec(name: str) -> ControllerSpec:
-    try:
-        return CONTROLLERS[name]
-    except KeyError:
-        raise ValueError(
-            f"controller {name!r} is unknown; choose from {', '.join(CONTROLLERS)}"
-        ) from None
-
-
-def check_controller(name: str) -> None:
-    """Raise ValueError if ``name`` is unknown, ControllerUnavailableError if not buildable."""
-    spec = _spec(name)
-    if spec.check is not None:
-        spec.check()
-
-
-def make_controller(name: str, env: gym.Env[Any, Any]) -> Policy:
-    """Build controller ``name`` for ``env``."""
-    return _spec(name).factory(env)
-
-
 # --- cells and grids ------------------------------------------------------------------------
+def prepare_controllers(cells: Iterable[Cell]) -> None:
+    """Run the ``prepare`` of each distinct cell's controller with the cell's env keywords
+    (:attr:`benchmarks.registry.ControllerSpec.prepare`)."""
+    for cell in dict.fromkeys(cells):
+        prepare = controller_spec(cell.controller).prepare
+        if prepare is not None:
+            prepare(cell.kwargs)
+
+
 def _frozen(value: Any, name: str = "value") -> Any:
     """A hashable form of a keyword value: sequences and arrays become tuples."""
     if isinstance(value, np.ndarray):
@@ -318,7 +90,7 @@ class Cell:
     """One configuration to evaluate: a controller in an environment.
 
     Args:
-        controller: A name of :data:`CONTROLLERS`.
+        controller: A name of :data:`benchmarks.registry.CONTROLLERS`.
         env_id: The Gymnasium id (``PalmRoll-v0`` or ``GraspRoll-v0``).
         env_kwargs: The ``gymnasium.make`` keyword arguments as sorted ``(name, value)``
             pairs (hashable); build cells with :meth:`make` to get this form.
@@ -340,7 +112,7 @@ class Cell:
         **env_kwargs: Any,
     ) -> Cell:
         """A cell from plain keyword arguments (lists become tuples, keys are sorted)."""
-        _spec(controller)
+        controller_spec(controller)
         if max_episode_steps is not None and (
             isinstance(max_episode_steps, bool)
             or not isinstance(max_episode_steps, numbers.Integral)
@@ -362,7 +134,7 @@ class Cell:
 
     def with_controller(self, controller: str) -> Cell:
         """The same configuration with another controller."""
-        _spec(controller)
+        controller_spec(controller)
         return Cell(controller, self.env_id, self.env_kwargs, self.max_episode_steps)
 
     def prism_spec(self) -> PrismSpec:
@@ -546,7 +318,7 @@ def product_grid(
     """
     controllers = _unique("controllers", controllers)
     for name in controllers:
-        _spec(name)
+        controller_spec(name)
     known = prism_names()
     prisms = _unique("prisms", prisms)
     for prism in prisms:
@@ -842,8 +614,3 @@ def preset_grid(
         )
     chosen = PRESET_CONTROLLERS.get(name, ("expert",)) if controllers is None else controllers
     return builder(chosen, seeds, max_episode_steps=max_episode_steps, **given)  # type: ignore[no-any-return]
-
-
-# The shipped RL baselines register themselves as "ppo" and "sac" (after everything above, which
-# benchmarks.baselines imports).
-import benchmarks.baselines  # noqa: E402, F401

@@ -55,7 +55,8 @@ import mujoco
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import make_controller, product_grid
+from benchmarks.grid import product_grid
+from benchmarks.registry import make_controller
 from palm_roll_env.registration import ENVIRONMENTS
 
 __all__ = [

@@ -11,7 +11,7 @@ each batch as a Ray task (one CPU) that keeps one environment per cell in its wo
 and gathers the rows as they finish; the same (cell, seed) gives the same row as the process
 pool, wall time aside. With ``address=None`` it starts a local Ray instance (and shuts it down
 after); with an address (``"auto"``, ``"ray://host:10001"``) it joins that cluster, whose nodes
-need this package installed. Controllers registered in this process (:func:`~benchmarks.grid
+need this package installed. Controllers registered in this process (:func:`~benchmarks.registry
 .register_controller`, e.g. :func:`benchmarks.baselines.register_model`) travel with the tasks.
 
 Ray is optional: ``pip install ray``.
@@ -20,7 +20,6 @@ Ray is optional: ``pip install ray``.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import sys
 from collections.abc import Iterator
@@ -34,7 +33,8 @@ from benchmarks.evaluate import (
     run_grid,
     skipped_row,
 )
-from benchmarks.grid import CONTROLLERS, Cell, ControllerSpec, Grid, register_controller
+from benchmarks.grid import Cell, Grid
+from benchmarks.registry import CONTROLLERS, ControllerSpec, register_controller
 from benchmarks.results import open_results, row_columns
 
 __all__ = ["add_arguments", "ray_available", "run_grid_backend", "run_grid_ray", "uses_ray"]
@@ -72,8 +72,6 @@ def _run_batch(
     import palm_roll_env  # noqa: F401  (registers the environments)
     from benchmarks.evaluate import make_env
 
-    with contextlib.suppress(ImportError):  # the shipped baselines register on import
-        import benchmarks.baselines  # noqa: F401
     for name, spec in controllers.items():
         if name not in CONTROLLERS:
             register_controller(name, spec.factory, spec.description, spec.check)

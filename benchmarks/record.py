@@ -6,7 +6,7 @@
     python -c "import minari; print(minari.load_dataset('palmroll/cube-expert-v0'))"
 
 :func:`record_expert_dataset` plays ``episodes`` episodes of the controller (made by
-:func:`benchmarks.grid.make_controller`, so any registered controller works) from resets with
+:func:`benchmarks.registry.make_controller`, so any registered controller works) from resets with
 seeds ``seed, seed + 1, ...``, collects each into a Minari ``EpisodeBuffer`` and writes them with
 ``minari.create_dataset_from_buffers`` under ``$MINARI_DATASETS_PATH`` (default
 ``~/.minari/datasets``). Each episode keeps its reset seed (:func:`episode_seeds`), so
@@ -36,7 +36,8 @@ import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.arguments import count, json_object, non_negative_int
-from benchmarks.grid import DEFAULT_ENV_ID, check_controller, controller_names, make_controller
+from benchmarks.grid import DEFAULT_ENV_ID
+from benchmarks.registry import check_controller, controller_names, make_controller
 
 __all__ = [
     "DATA_FORMATS",
@@ -139,7 +140,7 @@ def record_expert_dataset(
         env_kwargs: ``gymnasium.make`` keywords (JSON-ready values: they go in the env spec).
         episodes: Episodes to record.
         seed: Episode i resets with ``seed + i``.
-        controller: A name of :data:`benchmarks.grid.CONTROLLERS`.
+        controller: A name of :data:`benchmarks.registry.CONTROLLERS`.
         max_episode_steps: Override of the registered time limit.
         data_format: Minari storage, ``"hdf5"`` (needs h5py) or ``"arrow"`` (needs pyarrow).
         record_infos: Store the step infos as well.

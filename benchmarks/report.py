@@ -17,7 +17,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.grid import controller_names
+from benchmarks.registry import controller_names
 from benchmarks.results import OUTCOME_COLUMNS, UNREACHABLE, read_results, skip_summary
 
 __all__ = ["success_table", "write_report"]

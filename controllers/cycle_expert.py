@@ -87,7 +87,7 @@ class CycleExpert:
         env: A PalmRoll-v0 environment (wrapped or not) in ``action_mode="cycle"``.
         epsilon: The impact coefficient of eq. 2: ``"calibrated"`` (default: the values of
             ``epsilon_value``, measured offline in the tilt-mode expert's closed loop by
-            ``benchmarks.grid.calibrated_epsilon``), ``"impact"`` (the rigid-impact model:
+            ``benchmarks.registry.calibrated_epsilon``), ``"impact"`` (the rigid-impact model:
             1/16 for a cube, too little here: 0 of 5 two-face rolls), ``"paper"`` or a number
             in [0, 1].
         epsilon_value: For ``"calibrated"``: one value, or one per face (required).
@@ -142,8 +142,8 @@ class CycleExpert:
             if epsilon_value is None:
                 raise ValueError(
                     "epsilon='calibrated' needs epsilon_value: the calibration runs episodes, "
-                    "which is benchmarks' work (benchmarks.grid.calibrated_epsilon(prism) gives "
-                    "it; the grid's 'expert-cycle' passes it)"
+                    "which is benchmarks' work (benchmarks.registry.calibrated_epsilon(prism) "
+                    "gives it; the grid's 'expert-cycle' passes it)"
                 )
             values = np.atleast_1d(np.asarray(epsilon_value, dtype=float))
             if values.size == 1:

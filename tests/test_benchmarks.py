@@ -19,15 +19,18 @@ from benchmarks import cli
 from benchmarks.evaluate import run_episode, run_grid
 from benchmarks.fig7 import FIG7_CASES, fig7
 from benchmarks.grid import (
-    CONTROLLERS,
     PALM_CASES,
     PALM_MASSES,
     Cell,
-    ControllerUnavailableError,
     Grid,
-    calibrated_epsilon,
     palm_grid,
+    prepare_controllers,
     product_grid,
+)
+from benchmarks.registry import (
+    CONTROLLERS,
+    ControllerUnavailableError,
+    calibrated_epsilon,
     register_controller,
 )
 from benchmarks.report import success_table
@@ -269,25 +272,23 @@ def test_the_pool_batches_cover_the_tasks_in_order_one_cell_each_ending_in_singl
 
 
 def test_controllers_are_prepared_once_per_distinct_cell(monkeypatch: pytest.MonkeyPatch) -> None:
-    from benchmarks.grid import prepare_controllers
-
-    seen: list[Cell] = []
+    seen: list[dict[str, Any]] = []
     monkeypatch.setitem(CONTROLLERS, "recorder", CONTROLLERS["naive"])
     register_controller("recorder", CONTROLLERS["naive"].factory, replace=True, prepare=seen.append)
     grid = product_grid(["recorder", "naive"], faces=[1, 2], seeds=3)
     prepare_controllers(cell for cell, _ in grid.episodes())
-    assert seen == [cell for cell in grid.cells if cell.controller == "recorder"]
+    assert seen == [cell.kwargs for cell in grid.cells if cell.controller == "recorder"]
 
 
 def test_preparing_the_calibrated_expert_calibrates_the_prior_its_env_will_ask_for(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import benchmarks.grid as grid_module
+    import benchmarks.registry as registry
     from benchmarks.evaluate import make_env
     from palm_roll_env import Randomization
 
     asked: list[Any] = []
-    monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
+    monkeypatch.setattr(registry, "calibrated_epsilon", lambda prism: asked.append(prism))
     cells = [
         Cell.make("expert-calibrated", prism="cube", target_face=1),
         Cell.make("expert-calibrated", prism="cube", mass=0.3, friction=1.0, target_face=1),
@@ -302,7 +303,7 @@ def test_preparing_the_calibrated_expert_calibrates_the_prior_its_env_will_ask_f
         Cell.make("expert-calibrated", prism="cube", randomize=Randomization(mass=(0.1, 0.2))),
         Cell.make("expert-calibrated", prism="cube", mass=-1.0),
     ]
-    grid_module.prepare_controllers(cells)
+    prepare_controllers(cells)
     expected = []
     for cell in cells[:3]:
         env = make_env(cell)
@@ -314,13 +315,13 @@ def test_preparing_the_calibrated_expert_calibrates_the_prior_its_env_will_ask_f
 def test_the_default_experts_need_no_offline_calibration(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import benchmarks.grid as grid_module
+    import benchmarks.registry as registry
 
     asked: list[Any] = []
-    monkeypatch.setattr(grid_module, "calibrated_epsilon", lambda prism: asked.append(prism))
+    monkeypatch.setattr(registry, "calibrated_epsilon", lambda prism: asked.append(prism))
     cell = Cell.make(
         "expert-grasp", "GraspRoll-v0", prism="star", mass=1.0, rough_faces=0.001, end_tilt=0.1
     )
     nocorr = Cell.make("expert-grasp-nocorr", "GraspRoll-v0", **dict(cell.kwargs))
-    grid_module.prepare_controllers([cell, nocorr, Cell.make("expert", prism="star")])
+    prepare_controllers([cell, nocorr, Cell.make("expert", prism="star")])
     assert asked == []  # they learn epsilon online

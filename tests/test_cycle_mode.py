@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.grid import calibrated_epsilon
+from benchmarks.registry import calibrated_epsilon
 from controllers.cycle_expert import CycleExpert, CycleStart
 from palm_roll_env.roll_env import (
     CYCLE_TILT_RANGE,

@@ -10,13 +10,7 @@ import pytest
 
 from benchmarks.cli import main
 from benchmarks.evaluate import run_grid
-from benchmarks.grid import (
-    GENERALIZATION_NOISE,
-    Cell,
-    Grid,
-    generalization_grid,
-    preset_grid,
-)
+from benchmarks.grid import GENERALIZATION_NOISE, Cell, Grid, generalization_grid, preset_grid
 from benchmarks.report import success_table
 from benchmarks.results import SKIP_COLUMN, UNREACHABLE, read_results
 from palm_roll_env.prism_family import prism_by_name

@@ -354,7 +354,7 @@ def test_the_pose_memo_hands_out_copies_of_the_fit_it_would_compute() -> None:
 
 
 def test_a_single_observation_gets_the_batch_paths_actions() -> None:
-    from benchmarks.grid import make_controller
+    from benchmarks.registry import make_controller
 
     env = gym.make("PalmRoll-v0", target_face=2, vision_noise_std=0.001)
     single = make_controller("expert-impact", env)

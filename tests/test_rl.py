@@ -15,13 +15,12 @@ pytest.importorskip("stable_baselines3")
 
 from benchmarks import baselines
 from benchmarks.evaluate import run_episode, run_grid
-from benchmarks.grid import (
+from benchmarks.grid import Cell, product_grid
+from benchmarks.registry import (
     CONTROLLERS,
-    Cell,
     ControllerUnavailableError,
     check_controller,
     controller_env_kwargs,
-    product_grid,
 )
 from benchmarks.results import END_REASONS
 from benchmarks.rl_config import RLConfig, get_config
