@@ -38,6 +38,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from benchmarks.rollout import rollout
 from controllers.epsilon import EpsilonCache, epsilon_cache_key
 from controllers.palm_tilt import drop_energy_gain, lift_energy_cost
 from palm_roll_env.constants import GRAVITY
@@ -183,13 +184,7 @@ def calibrate_epsilon_in_loop(
             )
             policy = PalmExpert(env, epsilon=[float(v) for v in epsilons])
             for k in range(seeds):
-                obs, _ = env.reset(seed=(round_ * n + start) * seeds + k)
-                policy.reset()
-                done = False
-                while not done:
-                    action, _ = policy.predict(obs)
-                    obs, _, terminated, truncated, _ = env.step(action)
-                    done = terminated or truncated
+                rollout(env, policy, (round_ * n + start) * seeds + k)
                 for face, value in _samples_from_log(prism, policy.episode_log()):
                     samples[face].append(value)
             env.close()

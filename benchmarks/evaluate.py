@@ -42,7 +42,6 @@ from pathlib import Path
 from typing import IO, Any
 
 import gymnasium as gym
-import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.grid import Cell, Grid, prepare_controllers
@@ -60,6 +59,7 @@ from benchmarks.results import (
     row_columns,
     skip_summary,
 )
+from benchmarks.rollout import rollout
 
 __all__ = [
     "EpisodeError",
@@ -80,7 +80,8 @@ class EpisodeError(RuntimeError):
     """An episode of the grid failed; the message names the cell and seed and the cause."""
 
 
-StepCallback = Callable[[dict[str, Any]], None]
+#: ``on_step(info)`` of :func:`run_episode`: the info of the reset and of every step.
+InfoCallback = Callable[[dict[str, Any]], None]
 
 
 def skipped_row(cell: Cell, seed: int) -> dict[str, Any] | None:
@@ -110,18 +111,12 @@ def make_env(cell: Cell) -> gym.Env[Any, Any]:
     return gym.make(cell.env_id, max_episode_steps=cell.max_episode_steps, **kwargs)
 
 
-def _face_step(previous: int, face: int, n: int) -> int:
-    """Signed faces rolled between two readings of the resting face (shortest way round)."""
-    delta = (face - previous) % n
-    return delta - n if delta > n // 2 else delta
-
-
 def run_episode(
     cell: Cell,
     seed: int,
     *,
     env: gym.Env[Any, Any] | None = None,
-    on_step: StepCallback | None = None,
+    on_step: InfoCallback | None = None,
 ) -> dict[str, Any]:
     """Play one episode of ``cell`` from ``env.reset(seed=seed)``; the result row.
 
@@ -135,55 +130,24 @@ def run_episode(
     own = env is None
     if env is None:
         env = make_env(cell)
+    watch = None if on_step is None else (lambda step: on_step(step.info))
     try:
-        start = time.perf_counter()
-        obs, info = env.reset(seed=int(seed))
-        policy = make_controller(cell.controller, env)
-        policy.reset()
-        if on_step is not None:
-            on_step(info)
-        n_faces = env.unwrapped.simulated_prism.n_faces  # type: ignore[attr-defined]
-        face = int(info["resting_face"])
-        rolled, steps = 0, 0
-        unstable = bool(info.get("sim_unstable", False))
-        terminated = truncated = unstable
-        success_time: float | None = None
-        while not (terminated or truncated):
-            action, _ = policy.predict(obs, None, np.array([steps == 0]), deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            steps += 1
-            new_face = int(info["resting_face"])
-            rolled += _face_step(face, new_face, n_faces)
-            face = new_face
-            unstable = unstable or bool(info.get("sim_unstable", False))
-            if on_step is not None:
-                on_step(info)
-        # A diverged simulation is a failure whatever else the info says.
-        success = bool(info["is_success"]) and not unstable
-        if success:
-            success_time = float(info["time"])
-        if unstable:
-            reason = "sim_unstable"
-        elif success:
-            reason = "success"
-        elif info["dropped"]:
-            reason = "dropped"
-        else:
-            reason = "truncated"
-        wall = time.perf_counter() - start
+        episode = rollout(
+            env, lambda env: make_controller(cell.controller, env), int(seed), on_step=watch
+        )
     finally:
         if own:
             env.close()
     outcome = Outcome(
-        success=success,
-        steps=steps,
-        time_to_success=success_time,
-        final_face=face,
-        faces_rolled=rolled,
-        overshoot=rolled - cell.faces,
-        end_reason=reason,
-        sim_unstable=unstable,
-        wall_seconds=round(wall, 4),
+        success=episode.success,
+        steps=episode.steps,
+        time_to_success=episode.time_to_success,
+        final_face=episode.final_face,
+        faces_rolled=episode.faces_rolled,
+        overshoot=episode.faces_rolled - cell.faces,
+        end_reason=episode.end_reason.value,
+        sim_unstable=episode.sim_unstable,
+        wall_seconds=round(episode.wall_seconds, 4),
     )
     return ResultRow.of(cell, seed, outcome).as_dict()
 

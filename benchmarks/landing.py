@@ -26,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.arguments import count, json_object, non_negative_int
+from benchmarks.rollout import rollout
 
 __all__ = ["Landing", "add_parser", "landing_of_episode", "run"]
 
@@ -72,26 +73,45 @@ def _true_com_hand(env: gym.Env[Any, Any]) -> np.ndarray:
     return np.asarray(palm_rot).T @ (com - np.asarray(palm_pos))
 
 
+class _SettleWatch:
+    """The expert, watched: the object's true landing when the expert leaves ``settle``."""
+
+    def __init__(self, policy: Any, env: gym.Env[Any, Any]) -> None:
+        self.policy, self.env = policy, env
+        self.landed: np.ndarray | None = None
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]:
+        """The expert's action; the landing read when this step ends its settle phase."""
+        before = self.policy.phase()
+        action, state = self.policy.predict(observation, state, episode_start, deterministic)
+        if self.landed is None and before == "settle" and self.policy.phase() != "settle":
+            self.landed = _true_com_hand(self.env)  # the expert judged the object at rest
+        return action, state
+
+    def reset(self) -> None:
+        """A new episode of the expert."""
+        self.policy.reset()
+
+
 def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -> Landing:
     """Run one GraspRoll-v0 episode of the full expert and measure its landing."""
     from controllers.expert_policy import ExpertPolicy
 
     env = gym.make("palm_roll_env:GraspRoll-v0", **env_kwargs)
     policy = ExpertPolicy(env, corrections=corrections)
-    obs, info = env.reset(seed=seed)
-    landed: np.ndarray | None = None
-    start = True
-    for _ in range(MAX_STEPS):
-        before = policy.phase()
-        action, _ = policy.predict(obs, episode_start=np.array([start]))
-        start = False
-        if landed is None and before == "settle" and policy.phase() != "settle":
-            landed = _true_com_hand(env)  # the expert judged the object at rest
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            if landed is None and policy.phase() == "settle" and not info["dropped"]:
-                landed = _true_com_hand(env)
-            break
+    watch = _SettleWatch(policy, env)
+    summary = rollout(env, watch, seed, max_steps=MAX_STEPS)
+    info = summary.final_info
+    landed = watch.landed
+    ended = summary.terminated or summary.truncated
+    if landed is None and ended and policy.phase() == "settle" and not info["dropped"]:
+        landed = _true_com_hand(env)  # the episode ended while the object settled
     episode = policy.episode(0)
     path = None if episode is None else episode.transport
     cause = None if episode is None else episode.released_by

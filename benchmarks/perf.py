@@ -56,7 +56,8 @@ import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.grid import product_grid
-from benchmarks.registry import make_controller
+from benchmarks.registry import Policy, make_controller
+from benchmarks.rollout import Step, rollout
 from palm_roll_env.registration import ENVIRONMENTS
 
 __all__ = [
@@ -168,22 +169,30 @@ class _Episode:
     final_qpos: np.ndarray | None = None
 
 
-def _policy_for(env_id: str, config: PerfConfig, env: gym.Env[Any, Any]) -> Callable[..., Any]:
-    """``act(obs, first) -> action``: the expert on PalmRoll, seeded random actions otherwise."""
+class _UniformActions:
+    """Seeded random actions, uniform over the action space's box."""
+
+    def __init__(self, space: Any, rng: np.random.Generator) -> None:
+        self.space, self.rng = space, rng
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]:
+        return self.rng.uniform(self.space.low, self.space.high).astype(self.space.dtype), state
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+
+def _policy_for(env_id: str, config: PerfConfig, env: gym.Env[Any, Any]) -> Policy:
+    """The workload's policy: the expert on PalmRoll, seeded random actions otherwise."""
     if env_id.endswith("PalmRoll-v0"):
-        policy = make_controller(config.controller, env)
-
-        def expert(obs: Any, first: bool) -> Any:
-            return policy.predict(obs, None, np.array([first]), deterministic=True)[0]
-
-        return expert
-    rng = np.random.default_rng(config.seed)
-    space = env.action_space
-
-    def random_action(obs: Any, first: bool) -> Any:
-        return rng.uniform(space.low, space.high).astype(space.dtype)
-
-    return random_action
+        return make_controller(config.controller, env)
+    return _UniformActions(env.action_space, np.random.default_rng(config.seed))
 
 
 def _env_kwargs(env_id: str) -> dict[str, Any]:
@@ -197,26 +206,26 @@ def _record(env_id: str, config: PerfConfig) -> tuple[gym.Env[Any, Any], list[_E
     """
     env = gym.make(env_id, **_env_kwargs(env_id))
     base = env.unwrapped
-    act = _policy_for(env_id, config, env)
+    policy = _policy_for(env_id, config, env)
     model, data = base.sim.model, base.sim.data  # type: ignore[attr-defined]
     episodes: list[_Episode] = []
+
+    def keep(step: Step) -> None:
+        episode = episodes[-1]
+        if step.index == 0:  # right after the reset
+            episode.start = mujoco.MjData(model)
+            mujoco.mj_copyData(episode.start, model, data)
+        else:
+            episode.actions.append(np.array(step.action, copy=True))
+            episode.ctrls.append(data.ctrl.copy())
+
     total, seed = 0, config.seed
     while total < config.steps:
-        obs, _ = env.reset(seed=seed)
-        episode = _Episode(seed)
-        episode.start = mujoco.MjData(model)
-        mujoco.mj_copyData(episode.start, model, data)
-        done, first = False, True
-        while not done and total < config.steps:
-            action = np.array(act(obs, first), copy=True)
-            obs, _, terminated, truncated, _ = env.step(action)
-            episode.actions.append(action)
-            episode.ctrls.append(data.ctrl.copy())
-            first = False
-            done = terminated or truncated or len(episode.actions) >= config.episode_steps
-            total += 1
-        episode.final_qpos = data.qpos.copy()
-        episodes.append(episode)
+        episodes.append(_Episode(seed))
+        limit = min(config.episode_steps, config.steps - total)
+        rollout(env, policy, seed, on_step=keep, max_steps=limit)
+        total += len(episodes[-1].actions)
+        episodes[-1].final_qpos = data.qpos.copy()
         seed += 1
     return env, episodes
 
@@ -229,6 +238,9 @@ def _time_raw(
     data: mujoco.MjData | None = None,
 ) -> tuple[float, bool]:
     """Seconds of mj_step over the recorded trajectory, and whether it ends where the env did.
+
+    A raw loop, not :func:`benchmarks.rollout.rollout`: it is the timed quantity itself, and
+    the helper's per-step bookkeeping (faces, callbacks) would be timed with it.
 
     ``data``: the MjData to step, kept from round to round as the env keeps its own (a fresh
     one per round pays first touches of its arena that the env's long-lived data does not).
@@ -252,7 +264,10 @@ def _time_raw(
 def _time_env(
     env: gym.Env[Any, Any], episodes: Sequence[_Episode], clock: Callable[[], float]
 ) -> tuple[float, bool]:
-    """Seconds of ``env.step`` over the recorded actions (resets not timed)."""
+    """Seconds of ``env.step`` over the recorded actions (resets not timed).
+
+    A raw loop, not :func:`benchmarks.rollout.rollout`, for the reason of :func:`_time_raw`.
+    """
     data = env.unwrapped.sim.data  # type: ignore[attr-defined]
     seconds, same = 0.0, True
     for episode in episodes:
@@ -392,7 +407,11 @@ def measure_vector(config: PerfConfig, raw_rate: float | None) -> dict[str, Any]
 
 # --- the expert ----------------------------------------------------------------------------
 def measure_expert(config: PerfConfig) -> dict[str, Any]:
-    """Per-call predict time and its share of an env step, over whole episodes."""
+    """Per-call predict time and its share of an env step, over whole episodes.
+
+    A raw loop, not :func:`benchmarks.rollout.rollout`: it reads the clock between
+    ``predict`` and ``step``, which the helper does not expose.
+    """
     env = gym.make("PalmRoll-v0", target_face=2)
     policy = make_controller(config.controller, env)
     predict: list[float] = []

@@ -38,6 +38,7 @@ import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.arguments import count, json_object, non_negative_int
 from benchmarks.grid import DEFAULT_ENV_ID
 from benchmarks.registry import check_controller, controller_names, make_controller
+from benchmarks.rollout import Step, rollout
 
 __all__ = [
     "DATA_FORMATS",
@@ -238,27 +239,26 @@ def record_expert_dataset(
 
 def _play(env: gym.Env[Any, Any], controller: str, seed: int, record_infos: bool) -> dict[str, Any]:
     """One episode of ``controller`` from ``env.reset(seed=seed)``, as Minari buffer lists."""
-    obs, info = env.reset(seed=seed)
-    policy = make_controller(controller, env)
-    policy.reset()
-    observations: dict[str, list[Any]] = {k: [np.array(v)] for k, v in obs.items()}
-    infos: dict[str, list[Any]] = {k: [v] for k, v in info.items()}
+    observations: dict[str, list[Any]] = {}
+    infos: dict[str, list[Any]] = {}
     actions: list[Any] = []
     rewards: list[float] = []
     terminations: list[bool] = []
     truncations: list[bool] = []
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = policy.predict(obs, None, np.array([not actions]), deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        actions.append(np.array(action, dtype=env.action_space.dtype))
-        rewards.append(float(reward))
-        terminations.append(bool(terminated))
-        truncations.append(bool(truncated))
-        for key, value in obs.items():
-            observations[key].append(np.array(value))
-        for key, value in info.items():
-            infos[key].append(value)
+
+    def keep(step: Step) -> None:
+        for key, value in step.observation.items():
+            observations.setdefault(key, []).append(np.array(value))
+        for key, value in step.info.items():
+            infos.setdefault(key, []).append(value)
+        if step.index == 0:
+            return  # the reset: an observation and an info, no transition
+        actions.append(np.array(step.action, dtype=env.action_space.dtype))
+        rewards.append(step.reward)
+        terminations.append(step.terminated)
+        truncations.append(step.truncated)
+
+    episode = rollout(env, lambda env: make_controller(controller, env), seed, on_step=keep)
     return {
         "observations": observations,
         "actions": actions,
@@ -266,7 +266,7 @@ def _play(env: gym.Env[Any, Any], controller: str, seed: int, record_infos: bool
         "terminations": terminations,
         "truncations": truncations,
         "infos": infos if record_infos else {},
-        "success": bool(info.get("is_success", False)),
+        "success": bool(episode.final_info.get("is_success", False)),
     }
 
 

@@ -19,7 +19,7 @@ import functools
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 
@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 
+@runtime_checkable
 class Policy(Protocol):
     """What the evaluation needs of a controller: stable-baselines3's ``predict``, ``reset``."""
 

@@ -66,6 +66,7 @@ __all__ = [
     "ROW_COLUMNS",
     "SKIP_COLUMN",
     "UNREACHABLE",
+    "EndReason",
     "Finished",
     "Outcome",
     "ResultRow",
@@ -115,14 +116,27 @@ KWARG_COLUMNS: tuple[str, ...] = (
 OUTCOMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Outcome))
 #: The column of a skipped episode's row that holds the plan's reason (not in other rows).
 SKIP_COLUMN = "unreachable_reason"
+
+
+class EndReason(Enum):
+    """Why an episode ended: the ``end_reason`` column (its value)."""
+
+    SUCCESS = "success"
+    DROPPED = "dropped"
+    SIM_UNSTABLE = "sim_unstable"
+    TRUNCATED = "truncated"
+    #: Skipped before running: the roll's plan rules the face pair out.
+    UNREACHABLE = "unreachable"
+
+
 #: The end_reason of a skipped episode.
-UNREACHABLE = "unreachable"
+UNREACHABLE = EndReason.UNREACHABLE.value
 OUTCOME_COLUMNS: frozenset[str] = frozenset((*OUTCOMES, SKIP_COLUMN))
 #: The identifying columns other than the env keywords, in row order after them.
 _CELL_TAIL: tuple[str, ...] = ("faces", "max_episode_steps", "seed")
 #: The columns of a row, for a grid whose cells set no other env keyword.
 ROW_COLUMNS: tuple[str, ...] = ("controller", "env_id", *KWARG_COLUMNS, *_CELL_TAIL, *OUTCOMES)
-END_REASONS: tuple[str, ...] = ("success", "dropped", "sim_unstable", "truncated", UNREACHABLE)
+END_REASONS: tuple[str, ...] = tuple(reason.value for reason in EndReason)
 
 
 def row_columns(extra_kwargs: Sequence[str] = (), skips: bool = False) -> tuple[str, ...]:

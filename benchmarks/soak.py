@@ -35,6 +35,7 @@ import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.arguments import int_at_least, positive
+from benchmarks.rollout import RandomActions, Step, rollout
 from palm_roll_env.catalogue import prism_names
 
 __all__ = ["SoakResult", "add_parser", "main", "rss_mb", "run", "soak"]
@@ -185,49 +186,62 @@ def soak(
 
     env = make()
     env.action_space.seed(seed)
-    env.reset(seed=seed)
     episodes = renders = solves = remakes = non_finite = 0
     episodes_since_make = 0
     every = max(1, (steps - warmup) // samples)
     baseline = peak = 0.0
     trace: list[tuple[int, float]] = []
+    done = 0  # steps taken
     start = time.perf_counter()
+
+    def watch(now: Step) -> None:
+        nonlocal done, non_finite, renders, solves, baseline, peak
+        if now.index == 0:
+            return  # the reset
+        done += 1
+        if not _finite(now.observation, now.reward, now.info):
+            non_finite += 1
+        if render_every and done % render_every == 0:
+            frame = env.render()
+            renders += 1
+            del frame
+        if solve is not None and done % solve_every == 0:
+            solve(*grasp)
+            solves += 1
+        if done == warmup:
+            baseline = peak = rss_mb()
+            trace.append((done, baseline))
+        elif done > warmup and (done - warmup) % every == 0:
+            rss = rss_mb()
+            peak = max(peak, rss)
+            trace.append((done, rss))
+            if progress is not None:
+                print(
+                    f"soak: step {done}/{steps}, RSS {rss:.1f} MB "
+                    f"({rss - baseline:+.1f} MB), {time.perf_counter() - start:.0f} s",
+                    file=progress,
+                    flush=True,
+                )
+
     try:
-        for step in range(1, steps + 1):
-            obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-            if not _finite(obs, float(reward), info):
-                non_finite += 1
-            if render_every and step % render_every == 0:
-                frame = env.render()
-                renders += 1
-                del frame
-            if solve is not None and step % solve_every == 0:
-                solve(*grasp)
-                solves += 1
-            if terminated or truncated:
-                episodes += 1
-                episodes_since_make += 1
-                if remake_every and episodes_since_make >= remake_every:
-                    env.close()
-                    env = make()
-                    env.action_space.seed(seed + episodes)
-                    remakes += 1
-                    episodes_since_make = 0
-                env.reset(seed=seed + episodes)
-            if step == warmup:
-                baseline = peak = rss_mb()
-                trace.append((step, baseline))
-            elif step > warmup and (step - warmup) % every == 0:
-                now = rss_mb()
-                peak = max(peak, now)
-                trace.append((step, now))
-                if progress is not None:
-                    print(
-                        f"soak: step {step}/{steps}, RSS {now:.1f} MB "
-                        f"({now - baseline:+.1f} MB), {time.perf_counter() - start:.0f} s",
-                        file=progress,
-                        flush=True,
-                    )
+        while done < steps:
+            episode = rollout(
+                env,
+                lambda env: RandomActions(env.action_space),
+                seed + episodes,
+                on_step=watch,
+                max_steps=steps - done,
+            )
+            if not (episode.terminated or episode.truncated):
+                break  # the step budget ended the run mid-episode
+            episodes += 1
+            episodes_since_make += 1
+            if remake_every and episodes_since_make >= remake_every:
+                env.close()
+                env = make()
+                env.action_space.seed(seed + episodes)
+                remakes += 1
+                episodes_since_make = 0
         final = rss_mb()  # with the env still open: the figure compares like with like
     finally:
         env.close()
