@@ -30,7 +30,7 @@ from typing import Any, NoReturn
 
 import gymnasium as gym
 
-from benchmarks import demo, landing, record, soak, train
+from benchmarks import demo, record, train
 from benchmarks.arguments import count, json_object, non_negative_int, number
 from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
@@ -50,6 +50,7 @@ from benchmarks.ray_backend import run_grid_backend
 from benchmarks.registry import ControllerUnavailableError, check_controller, controller_names
 from benchmarks.report import success_table, write_report
 from benchmarks.results import read_results
+from benchmarks.tools import landing, soak
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.registration import ENVIRONMENTS
 
@@ -381,7 +382,7 @@ def _fig7(args: argparse.Namespace) -> None:
 
 
 def _perf(args: argparse.Namespace) -> None:
-    from benchmarks.perf import PerfConfig, format_report, run_perf, write_json
+    from benchmarks.tools.perf import PerfConfig, format_report, run_perf, write_json
 
     changes = {
         name: getattr(args, name)

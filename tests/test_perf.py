@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 import palm_roll_env  # noqa: F401
 from benchmarks.cli import main
-from benchmarks.perf import (
+from benchmarks.tools.perf import (
     JSON_KEYS,
     TARGETS,
     PerfConfig,

@@ -142,7 +142,7 @@ def test_the_release_triggers_when_the_object_reaches_the_drop_location() -> Non
 
 @pytest.mark.slow
 def test_a_grasp_roll_episode_lands_near_the_drop_spot() -> None:
-    from benchmarks.landing import landing_of_episode
+    from benchmarks.tools.landing import landing_of_episode
 
     landing = landing_of_episode(0, prism="cube", mass=1.0)
     assert landing.com_hand is not None and landing.success

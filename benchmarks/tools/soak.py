@@ -3,7 +3,7 @@
 ::
 
     palm-roll-bench soak --steps 200000 --render-every 100
-    python -m benchmarks.soak --steps 200000        (the same, before ``soak`` is wired in)
+    python -m benchmarks.tools.soak --steps 200000        (the same, before ``soak`` is wired in)
 
 One ``PalmRoll-v0`` (``render_mode="rgb_array"``) takes ``--steps`` seeded random actions,
 resetting whenever an episode ends, rendering every ``--render-every``-th step and solving one
@@ -342,8 +342,8 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m benchmarks.soak``: the soak subcommand on its own."""
-    parser = _configure(_OneLineParser(prog="python -m benchmarks.soak"))
+    """``python -m benchmarks.tools.soak``: the soak subcommand on its own."""
+    parser = _configure(_OneLineParser(prog="python -m benchmarks.tools.soak"))
     args = parser.parse_args(argv)
     try:
         run(args)
