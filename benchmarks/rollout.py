@@ -94,10 +94,17 @@ class EpisodeSummary:
 
 
 class RandomActions:
-    """A policy of seeded random actions: ``space.sample()`` (seed the space to repeat them)."""
+    """A policy of random actions, whatever the observation.
 
-    def __init__(self, space: gym.Space[Any]) -> None:
+    Args:
+        space: The action space: its ``sample()`` gives the actions (seed the space to
+            repeat them) unless ``sample`` is given.
+        sample: ``sample() -> action`` instead (a generator of one's own).
+    """
+
+    def __init__(self, space: gym.Space[Any], sample: Callable[[], Any] | None = None) -> None:
         self.space = space
+        self.sample = space.sample if sample is None else sample
 
     def predict(
         self,
@@ -106,8 +113,8 @@ class RandomActions:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[Any, Any]:
-        """A sample of the action space, whatever the observation."""
-        return self.space.sample(), state
+        """A random action."""
+        return self.sample(), state
 
     def reset(self) -> None:
         """Nothing to forget."""

@@ -57,7 +57,7 @@ import numpy as np
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.grid import product_grid
 from benchmarks.registry import Policy, make_controller
-from benchmarks.rollout import Step, rollout
+from benchmarks.rollout import RandomActions, Step, rollout
 from palm_roll_env.registration import ENVIRONMENTS
 
 __all__ = [
@@ -169,30 +169,12 @@ class _Episode:
     final_qpos: np.ndarray | None = None
 
 
-class _UniformActions:
-    """Seeded random actions, uniform over the action space's box."""
-
-    def __init__(self, space: Any, rng: np.random.Generator) -> None:
-        self.space, self.rng = space, rng
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]:
-        return self.rng.uniform(self.space.low, self.space.high).astype(self.space.dtype), state
-
-    def reset(self) -> None:
-        """Nothing to forget."""
-
-
 def _policy_for(env_id: str, config: PerfConfig, env: gym.Env[Any, Any]) -> Policy:
     """The workload's policy: the expert on PalmRoll, seeded random actions otherwise."""
     if env_id.endswith("PalmRoll-v0"):
         return make_controller(config.controller, env)
-    return _UniformActions(env.action_space, np.random.default_rng(config.seed))
+    rng, space = np.random.default_rng(config.seed), env.action_space
+    return RandomActions(space, lambda: rng.uniform(space.low, space.high).astype(space.dtype))
 
 
 def _env_kwargs(env_id: str) -> dict[str, Any]:
