@@ -85,7 +85,7 @@ class DemoResult:
     """What the demo episode did and where its files went.
 
     Attributes:
-        row: The evaluation row of the episode (:data:`benchmarks.evaluate.ROW_COLUMNS`).
+        row: The evaluation row of the episode (:data:`benchmarks.results.ROW_COLUMNS`).
         times: Simulated time of each recorded step (s), reset included.
         tilts: Palm tilt at those times (rad).
         faces: Resting face at those times.
