@@ -9,10 +9,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["count", "int_at_least", "json_object", "non_negative_int", "number", "positive"]
+__all__ = [
+    "count",
+    "int_at_least",
+    "json_object",
+    "non_negative_int",
+    "number",
+    "positive",
+    "run_alone",
+]
 
 
 def int_at_least(low: int) -> Callable[[str], int]:
@@ -61,3 +70,18 @@ def json_object(text: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise argparse.ArgumentTypeError('give a JSON object, e.g. \'{"prism": "cube"}\'')
     return value
+
+
+def run_alone(
+    command: str, add_parser: Callable[[Any], Any], argv: Sequence[str] | None = None
+) -> int:
+    """``python -m benchmarks.<module> ...``: subcommand ``command`` alone; its exit status.
+
+    ``add_parser(subparsers)`` adds the subcommand (with ``func=run`` as its default);
+    ``argv`` defaults to ``sys.argv[1:]``.
+    """
+    parser = argparse.ArgumentParser(prog="palm-roll-bench")
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    add_parser(subparsers)
+    args = parser.parse_args([command, *(sys.argv[1:] if argv is None else argv)])
+    return int(args.func(args))

@@ -35,7 +35,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from benchmarks.arguments import json_object
+from benchmarks.arguments import json_object, run_alone
 from palm_roll_env.constants import CAMERAS
 
 __all__ = [
@@ -524,11 +524,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m benchmarks.demo ...`` (the ``demo`` subcommand alone)."""
-    parser = argparse.ArgumentParser(prog="palm-roll-bench")
-    subparsers = parser.add_subparsers(dest="command", required=True)
-    add_parser(subparsers)
-    args = parser.parse_args(["demo", *(sys.argv[1:] if argv is None else argv)])
-    return int(args.func(args))
+    return run_alone("demo", add_parser, argv)
 
 
 if __name__ == "__main__":

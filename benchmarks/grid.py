@@ -28,7 +28,7 @@ from benchmarks.registry import controller_spec
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import family_name, prism_by_name
-from palm_roll_env.roll_env import RollEnv, simulated_object
+from palm_roll_env.roll_env import RollEnv, prior_prism, simulated_object
 from palm_roll_env.roll_plan import RollDirection, RollPlan
 
 __all__ = [
@@ -61,12 +61,14 @@ DEFAULT_ENV_ID = "PalmRoll-v0"
 
 # --- cells and grids ------------------------------------------------------------------------
 def prepare_controllers(cells: Iterable[Cell]) -> None:
-    """Run the ``prepare`` of each distinct cell's controller with the cell's env keywords
-    (:attr:`benchmarks.registry.ControllerSpec.prepare`)."""
+    """Run the ``prepare`` of each distinct cell's controller with the prior of the cell's
+    object (:attr:`benchmarks.registry.ControllerSpec.prepare`), unless the cell has none
+    to know beforehand (:meth:`Cell.prior`)."""
     for cell in dict.fromkeys(cells):
         prepare = controller_spec(cell.controller).prepare
-        if prepare is not None:
-            prepare(cell.kwargs)
+        prior = None if prepare is None else cell.prior()
+        if prepare is not None and prior is not None:
+            prepare(prior)
 
 
 def _frozen(value: Any, name: str = "value") -> Any:
@@ -154,6 +156,31 @@ class Cell:
             return env_class
         return None
 
+    def simulated_object(self) -> PrismSpec:
+        """The object the cell's env simulates (before any randomisation).
+
+        Raises:
+            ValueError: the env would refuse the arguments.
+        """
+        kwargs = self.kwargs
+        return simulated_object(
+            kwargs.get("prism", "cube"),
+            kwargs.get("mass"),
+            kwargs.get("friction"),
+            kwargs.get("com_offset"),
+        )
+
+    def prior(self) -> PrismSpec | None:
+        """The object's prior the cell's env gives its controller, worked out without building
+        the env; None for a randomised cell (each episode's prior is the object drawn at its
+        reset) or arguments the env refuses (the episode reports those)."""
+        if self.kwargs.get("randomize") is not None:
+            return None
+        try:
+            return prior_prism(self.simulated_object(), self.kwargs.get("prior_mass"))
+        except ValueError:
+            return None
+
     def roll_plan(self) -> RollPlan | None:
         """The plan the cell's env judges its face pair by, worked out without building the
         env (:meth:`RollEnv.plan_face_pair`); None when the env is no RollEnv or its
@@ -163,14 +190,8 @@ class Cell:
             return None
         kwargs = self.kwargs
         try:
-            prism = simulated_object(
-                kwargs.get("prism", "cube"),
-                kwargs.get("mass"),
-                kwargs.get("friction"),
-                kwargs.get("com_offset"),
-            )
             return env_class.plan_face_pair(
-                prism,
+                self.simulated_object(),
                 kwargs.get("initial_face", 0),
                 kwargs.get("target_face", 2),
                 kwargs.get("drop_spot"),

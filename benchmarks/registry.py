@@ -24,7 +24,6 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 
 from palm_roll_env.prism import PrismSpec
-from palm_roll_env.roll_env import prior_prism, simulated_object
 
 __all__ = [
     "CONTROLLERS",
@@ -73,11 +72,10 @@ class ControllerSpec:
         description: One line for ``--help`` and reports.
         check: Raises :class:`ControllerUnavailableError` when the controller cannot be built
             in this installation; None when it always can.
-        prepare: ``prepare(env_kwargs)`` does, in this process, the work the controller caches
-            per process for an env made with the ``gymnasium.make`` keywords ``env_kwargs`` (a
-            calibration, say), so that evaluation workers forked afterwards inherit it instead
-            of each doing it again (:func:`benchmarks.grid.prepare_controllers`); None when
-            there is none.
+        prepare: ``prepare(prior)`` does, in this process, the work the controller caches per
+            process for an env whose object's prior is the prism ``prior`` (a calibration,
+            say), so that evaluation workers forked afterwards inherit it instead of each doing
+            it again (:func:`benchmarks.grid.prepare_controllers`); None when there is none.
         env_kwargs: ``gymnasium.make`` keywords the controller's environment needs, as
             ``(name, value)`` pairs, laid over every cell's (``(("action_mode", "cycle"),)``
             for a controller that acts through cycle actions).
@@ -86,7 +84,7 @@ class ControllerSpec:
     factory: PolicyFactory
     description: str
     check: Callable[[], None] | None = None
-    prepare: Callable[[Mapping[str, Any]], None] | None = None
+    prepare: Callable[[PrismSpec], None] | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
 
 
@@ -116,23 +114,11 @@ def calibrated_epsilon(prism: PrismSpec) -> tuple[float, ...]:
     return tuple(_calibration_function()(prism).per_face)
 
 
-def _prepare_calibrated(kwargs: Mapping[str, Any]) -> None:
-    """The calibration :func:`_expert_calibrated` asks for in an env of ``kwargs``, done here.
-
-    Skipped for a randomised env (each episode's prior is the object drawn at its reset) and
-    for arguments the env refuses (the episode reports those).
-    """
-    if kwargs.get("randomize") is not None:
-        return
+def _prepare_calibrated(prior: PrismSpec) -> None:
+    """The calibration :func:`_expert_calibrated` asks for in an env of object ``prior``."""
     try:
-        simulated = simulated_object(
-            kwargs.get("prism", "cube"),
-            kwargs.get("mass"),
-            kwargs.get("friction"),
-            kwargs.get("com_offset"),
-        )
-        calibrated_epsilon(prior_prism(simulated, kwargs.get("prior_mass")))
-    except ValueError:  # bad arguments, or ControllerUnavailableError: the episodes say so
+        calibrated_epsilon(prior)
+    except ValueError:  # ControllerUnavailableError: the episodes say so
         return
 
 
@@ -218,7 +204,7 @@ def register_controller(
     check: Callable[[], None] | None = None,
     *,
     replace: bool = False,
-    prepare: Callable[[Mapping[str, Any]], None] | None = None,
+    prepare: Callable[[PrismSpec], None] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
 ) -> None:
     """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`;

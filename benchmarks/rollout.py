@@ -106,15 +106,9 @@ class RandomActions:
         self.space = space
         self.sample = space.sample if sample is None else sample
 
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]:
-        """A random action."""
-        return self.sample(), state
+    def predict(self, observation: Any, *args: Any, **kwargs: Any) -> tuple[Any, None]:
+        """A random action (whatever the observation, state, episode start)."""
+        return self.sample(), None
 
     def reset(self) -> None:
         """Nothing to forget."""

@@ -59,7 +59,7 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.arguments import count, json_object, non_negative_int
+from benchmarks.arguments import count, json_object, non_negative_int, run_alone
 from benchmarks.grid import DEFAULT_ENV_ID
 from benchmarks.rl_config import ALGOS, RLConfig, get_config
 
@@ -797,11 +797,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m benchmarks.train ...`` (the ``train`` subcommand alone)."""
-    parser = argparse.ArgumentParser(prog="palm-roll-bench")
-    subparsers = parser.add_subparsers(dest="command", required=True)
-    add_parser(subparsers)
-    args = parser.parse_args(["train", *(sys.argv[1:] if argv is None else argv)])
-    return int(args.func(args))
+    return run_alone("train", add_parser, argv)
 
 
 if __name__ == "__main__":

@@ -272,12 +272,12 @@ def test_the_pool_batches_cover_the_tasks_in_order_one_cell_each_ending_in_singl
 
 
 def test_controllers_are_prepared_once_per_distinct_cell(monkeypatch: pytest.MonkeyPatch) -> None:
-    seen: list[dict[str, Any]] = []
+    seen: list[Any] = []
     monkeypatch.setitem(CONTROLLERS, "recorder", CONTROLLERS["naive"])
     register_controller("recorder", CONTROLLERS["naive"].factory, replace=True, prepare=seen.append)
     grid = product_grid(["recorder", "naive"], faces=[1, 2], seeds=3)
     prepare_controllers(cell for cell, _ in grid.episodes())
-    assert seen == [cell.kwargs for cell in grid.cells if cell.controller == "recorder"]
+    assert seen == [cell.prior() for cell in grid.cells if cell.controller == "recorder"]
 
 
 def test_preparing_the_calibrated_expert_calibrates_the_prior_its_env_will_ask_for(

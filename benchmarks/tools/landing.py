@@ -26,7 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.arguments import count, json_object, non_negative_int
-from benchmarks.rollout import rollout
+from benchmarks.rollout import Step, rollout
 
 __all__ = ["Landing", "add_parser", "landing_of_episode", "run"]
 
@@ -74,29 +74,25 @@ def _true_com_hand(env: gym.Env[Any, Any]) -> np.ndarray:
 
 
 class _SettleWatch:
-    """The expert, watched: the object's true landing when the expert leaves ``settle``."""
+    """Where the object is when the expert leaves its ``settle`` phase (``on_step`` of a rollout).
+
+    The phase seen after a step is the one the expert's predict of that step left; when the
+    next step's predict ends ``settle``, the landing is the object as that predict saw it: the
+    state after the step before, kept while the expert settles.
+    """
 
     def __init__(self, policy: Any, env: gym.Env[Any, Any]) -> None:
         self.policy, self.env = policy, env
         self.landed: np.ndarray | None = None
+        self._settling: np.ndarray | None = None  # the object after the last step, in settle
 
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]:
-        """The expert's action; the landing read when this step ends its settle phase."""
-        before = self.policy.phase()
-        action, state = self.policy.predict(observation, state, episode_start, deterministic)
-        if self.landed is None and before == "settle" and self.policy.phase() != "settle":
-            self.landed = _true_com_hand(self.env)  # the expert judged the object at rest
-        return action, state
-
-    def reset(self) -> None:
-        """A new episode of the expert."""
-        self.policy.reset()
+    def __call__(self, step: Step) -> None:
+        if self.landed is not None:
+            return
+        if self.policy.phase() == "settle":
+            self._settling = _true_com_hand(self.env)
+        elif self._settling is not None:
+            self.landed = self._settling  # the expert judged the object at rest
 
 
 def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -> Landing:
@@ -106,7 +102,7 @@ def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -
     env = gym.make("palm_roll_env:GraspRoll-v0", **env_kwargs)
     policy = ExpertPolicy(env, corrections=corrections)
     watch = _SettleWatch(policy, env)
-    summary = rollout(env, watch, seed, max_steps=MAX_STEPS)
+    summary = rollout(env, policy, seed, on_step=watch, max_steps=MAX_STEPS)
     info = summary.final_info
     landed = watch.landed
     ended = summary.terminated or summary.truncated
