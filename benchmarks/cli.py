@@ -30,7 +30,7 @@ from typing import Any, NoReturn
 
 import gymnasium as gym
 
-from benchmarks import demo, landing, record, soak, train
+from benchmarks import demo, record, train
 from benchmarks.arguments import count, json_object, non_negative_int, number
 from benchmarks.evaluate import EpisodeError
 from benchmarks.fig7 import fig7
@@ -40,17 +40,17 @@ from benchmarks.grid import (
     GENERALIZATION_FAMILY_SIZE,
     PRESET_CONTROLLERS,
     PRESETS,
-    ControllerUnavailableError,
     Grid,
-    check_controller,
-    controller_names,
     preset_grid,
     product_grid,
     seed_list,
 )
 from benchmarks.ray_backend import add_arguments as add_backend_arguments
 from benchmarks.ray_backend import run_grid_backend
+from benchmarks.registry import ControllerUnavailableError, check_controller, controller_names
 from benchmarks.report import success_table, write_report
+from benchmarks.results import read_results
+from benchmarks.tools import landing, soak
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.registration import ENVIRONMENTS
 
@@ -357,9 +357,8 @@ def _report(args: argparse.Namespace) -> None:
     table = write_report(args.results, args.out)
     if args.plots is not None:
         from benchmarks.plots import plot_success
-        from benchmarks.report import load_rows
 
-        print(f"wrote {plot_success(load_rows(args.results), args.plots)}", file=sys.stderr)
+        print(f"wrote {plot_success(read_results(args.results), args.plots)}", file=sys.stderr)
     if args.out is None:
         print(table, end="")
 
@@ -383,7 +382,7 @@ def _fig7(args: argparse.Namespace) -> None:
 
 
 def _perf(args: argparse.Namespace) -> None:
-    from benchmarks.perf import PerfConfig, format_report, run_perf, write_json
+    from benchmarks.tools.perf import PerfConfig, format_report, run_perf, write_json
 
     changes = {
         name: getattr(args, name)

@@ -35,7 +35,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from benchmarks.arguments import json_object
+from benchmarks.arguments import json_object, run_alone
 from palm_roll_env.constants import CAMERAS
 
 __all__ = [
@@ -85,7 +85,7 @@ class DemoResult:
     """What the demo episode did and where its files went.
 
     Attributes:
-        row: The evaluation row of the episode (:data:`benchmarks.evaluate.ROW_COLUMNS`).
+        row: The evaluation row of the episode (:data:`benchmarks.results.ROW_COLUMNS`).
         times: Simulated time of each recorded step (s), reset included.
         tilts: Palm tilt at those times (rad).
         faces: Resting face at those times.
@@ -336,7 +336,7 @@ def run_demo(
     """Play one episode of ``controller`` and write its video and tilt plot.
 
     Args:
-        controller: A name of :data:`benchmarks.grid.CONTROLLERS`.
+        controller: A name of :data:`benchmarks.registry.CONTROLLERS`.
         env_id: Gymnasium id.
         env_kwargs: ``gymnasium.make`` keywords; default cube, face 0 -> 2.
         seed: Reset seed.
@@ -360,7 +360,8 @@ def run_demo(
 
     import palm_roll_env  # noqa: F401  (registers the environments)
     from benchmarks.evaluate import run_episode
-    from benchmarks.grid import Cell, check_controller
+    from benchmarks.grid import Cell
+    from benchmarks.registry import check_controller
 
     if frame_every < 1:
         raise ValueError(f"frame_every={frame_every!r} must be >= 1")
@@ -440,7 +441,7 @@ def run_demo(
 
 def add_parser(subparsers: Any) -> None:
     """Add the ``demo`` subcommand to an argparse ``subparsers`` object."""
-    from benchmarks.grid import controller_names
+    from benchmarks.registry import controller_names
 
     parser = subparsers.add_parser(
         "demo",
@@ -523,11 +524,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m benchmarks.demo ...`` (the ``demo`` subcommand alone)."""
-    parser = argparse.ArgumentParser(prog="palm-roll-bench")
-    subparsers = parser.add_subparsers(dest="command", required=True)
-    add_parser(subparsers)
-    args = parser.parse_args(["demo", *(sys.argv[1:] if argv is None else argv)])
-    return int(args.func(args))
+    return run_alone("demo", add_parser, argv)
 
 
 if __name__ == "__main__":

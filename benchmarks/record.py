@@ -6,7 +6,7 @@
     python -c "import minari; print(minari.load_dataset('palmroll/cube-expert-v0'))"
 
 :func:`record_expert_dataset` plays ``episodes`` episodes of the controller (made by
-:func:`benchmarks.grid.make_controller`, so any registered controller works) from resets with
+:func:`benchmarks.registry.make_controller`, so any registered controller works) from resets with
 seeds ``seed, seed + 1, ...``, collects each into a Minari ``EpisodeBuffer`` and writes them with
 ``minari.create_dataset_from_buffers`` under ``$MINARI_DATASETS_PATH`` (default
 ``~/.minari/datasets``). Each episode keeps its reset seed (:func:`episode_seeds`), so
@@ -35,8 +35,10 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.arguments import count, json_object, non_negative_int
-from benchmarks.grid import DEFAULT_ENV_ID, check_controller, controller_names, make_controller
+from benchmarks.arguments import count, json_object, non_negative_int, run_alone
+from benchmarks.grid import DEFAULT_ENV_ID
+from benchmarks.registry import check_controller, controller_names, make_controller
+from benchmarks.rollout import Step, rollout
 
 __all__ = [
     "DATA_FORMATS",
@@ -139,7 +141,7 @@ def record_expert_dataset(
         env_kwargs: ``gymnasium.make`` keywords (JSON-ready values: they go in the env spec).
         episodes: Episodes to record.
         seed: Episode i resets with ``seed + i``.
-        controller: A name of :data:`benchmarks.grid.CONTROLLERS`.
+        controller: A name of :data:`benchmarks.registry.CONTROLLERS`.
         max_episode_steps: Override of the registered time limit.
         data_format: Minari storage, ``"hdf5"`` (needs h5py) or ``"arrow"`` (needs pyarrow).
         record_infos: Store the step infos as well.
@@ -237,27 +239,26 @@ def record_expert_dataset(
 
 def _play(env: gym.Env[Any, Any], controller: str, seed: int, record_infos: bool) -> dict[str, Any]:
     """One episode of ``controller`` from ``env.reset(seed=seed)``, as Minari buffer lists."""
-    obs, info = env.reset(seed=seed)
-    policy = make_controller(controller, env)
-    policy.reset()
-    observations: dict[str, list[Any]] = {k: [np.array(v)] for k, v in obs.items()}
-    infos: dict[str, list[Any]] = {k: [v] for k, v in info.items()}
+    observations: dict[str, list[Any]] = {}
+    infos: dict[str, list[Any]] = {}
     actions: list[Any] = []
     rewards: list[float] = []
     terminations: list[bool] = []
     truncations: list[bool] = []
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = policy.predict(obs, None, np.array([not actions]), deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        actions.append(np.array(action, dtype=env.action_space.dtype))
-        rewards.append(float(reward))
-        terminations.append(bool(terminated))
-        truncations.append(bool(truncated))
-        for key, value in obs.items():
-            observations[key].append(np.array(value))
-        for key, value in info.items():
-            infos[key].append(value)
+
+    def keep(step: Step) -> None:
+        for key, value in step.observation.items():
+            observations.setdefault(key, []).append(np.array(value))
+        for key, value in step.info.items():
+            infos.setdefault(key, []).append(value)
+        if step.index == 0:
+            return  # the reset: an observation and an info, no transition
+        actions.append(np.array(step.action, dtype=env.action_space.dtype))
+        rewards.append(step.reward)
+        terminations.append(step.terminated)
+        truncations.append(step.truncated)
+
+    episode = rollout(env, lambda env: make_controller(controller, env), seed, on_step=keep)
     return {
         "observations": observations,
         "actions": actions,
@@ -265,7 +266,7 @@ def _play(env: gym.Env[Any, Any], controller: str, seed: int, record_infos: bool
         "terminations": terminations,
         "truncations": truncations,
         "infos": infos if record_infos else {},
-        "success": bool(info.get("is_success", False)),
+        "success": bool(episode.final_info.get("is_success", False)),
     }
 
 
@@ -360,11 +361,7 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m benchmarks.record ...`` (the ``record`` subcommand alone)."""
-    parser = argparse.ArgumentParser(prog="palm-roll-bench")
-    subparsers = parser.add_subparsers(dest="command", required=True)
-    add_parser(subparsers)
-    args = parser.parse_args(["record", *(sys.argv[1:] if argv is None else argv)])
-    return int(args.func(args))
+    return run_alone("record", add_parser, argv)
 
 
 if __name__ == "__main__":

@@ -14,15 +14,15 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from benchmarks import baselines
-from benchmarks.evaluate import END_REASONS, run_episode, run_grid
-from benchmarks.grid import (
+from benchmarks.evaluate import run_episode, run_grid
+from benchmarks.grid import Cell, product_grid
+from benchmarks.registry import (
     CONTROLLERS,
-    Cell,
     ControllerUnavailableError,
     check_controller,
     controller_env_kwargs,
-    product_grid,
 )
+from benchmarks.results import END_REASONS
 from benchmarks.rl_config import RLConfig, get_config
 from benchmarks.train import CURVE_COLUMNS, EVAL_COLUMNS, train
 

@@ -26,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.arguments import count, json_object, non_negative_int
+from benchmarks.rollout import Step, rollout
 
 __all__ = ["Landing", "add_parser", "landing_of_episode", "run"]
 
@@ -72,26 +73,41 @@ def _true_com_hand(env: gym.Env[Any, Any]) -> np.ndarray:
     return np.asarray(palm_rot).T @ (com - np.asarray(palm_pos))
 
 
+class _SettleWatch:
+    """Where the object is when the expert leaves its ``settle`` phase (``on_step`` of a rollout).
+
+    The phase seen after a step is the one the expert's predict of that step left; when the
+    next step's predict ends ``settle``, the landing is the object as that predict saw it: the
+    state after the step before, kept while the expert settles.
+    """
+
+    def __init__(self, policy: Any, env: gym.Env[Any, Any]) -> None:
+        self.policy, self.env = policy, env
+        self.landed: np.ndarray | None = None
+        self._settling: np.ndarray | None = None  # the object after the last step, in settle
+
+    def __call__(self, step: Step) -> None:
+        if self.landed is not None:
+            return
+        if self.policy.phase() == "settle":
+            self._settling = _true_com_hand(self.env)
+        elif self._settling is not None:
+            self.landed = self._settling  # the expert judged the object at rest
+
+
 def landing_of_episode(seed: int, corrections: bool = True, **env_kwargs: Any) -> Landing:
     """Run one GraspRoll-v0 episode of the full expert and measure its landing."""
     from controllers.expert_policy import ExpertPolicy
 
     env = gym.make("palm_roll_env:GraspRoll-v0", **env_kwargs)
     policy = ExpertPolicy(env, corrections=corrections)
-    obs, info = env.reset(seed=seed)
-    landed: np.ndarray | None = None
-    start = True
-    for _ in range(MAX_STEPS):
-        before = policy.phase()
-        action, _ = policy.predict(obs, episode_start=np.array([start]))
-        start = False
-        if landed is None and before == "settle" and policy.phase() != "settle":
-            landed = _true_com_hand(env)  # the expert judged the object at rest
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            if landed is None and policy.phase() == "settle" and not info["dropped"]:
-                landed = _true_com_hand(env)
-            break
+    watch = _SettleWatch(policy, env)
+    summary = rollout(env, policy, seed, on_step=watch, max_steps=MAX_STEPS)
+    info = summary.final_info
+    landed = watch.landed
+    ended = summary.terminated or summary.truncated
+    if landed is None and ended and policy.phase() == "settle" and not info["dropped"]:
+        landed = _true_com_hand(env)  # the episode ended while the object settled
     episode = policy.episode(0)
     path = None if episode is None else episode.transport
     cause = None if episode is None else episode.released_by
