@@ -233,6 +233,11 @@ def _curve_callback(
             self._last_print = self._start
             self._next_eval = eval_every
 
+        @property
+        def evaluates(self) -> bool:
+            """Whether the training is evaluated periodically (an evaluation file is open)."""
+            return self._eval_writer is not None
+
         def _open(self, file: Path, columns: tuple[str, ...]) -> Any:
             handle = open(file, "w", encoding="utf-8", newline="")  # noqa: SIM115
             self._handles.append(handle)
@@ -470,7 +475,7 @@ def _fit_bc(
         optimiser.step()
         model.num_timesteps = step
         callback.num_timesteps = step
-        if step % every == 0 and callback._eval_writer is not None:
+        if step % every == 0 and callback.evaluates:
             policy.set_training_mode(False)
             callback.evaluate()
             policy.set_training_mode(True)

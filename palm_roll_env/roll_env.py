@@ -29,7 +29,6 @@ from palm_roll_env.catalogue import prism_names
 from palm_roll_env.constants import ARM_JOINTS, SUPPORT_END
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
-from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import prism_by_name
@@ -483,6 +482,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             else None
         )
         self._pose_estimator = PoseEstimator(self.sensor.model_points)
+        #: The palm's orientation (a flat view) and its quaternion for the observation.
+        self._palm_xmat = data.site_xmat[sim.palm_site]
+        self._palm_quat = np.zeros(4)
         #: The obs dict _get_obs made last and its achieved goal as floats.
         self._achieved_of: dict[str, NDArray[np.float64]] | None = None
         self._achieved = (1.0, 0.0)
@@ -849,10 +851,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         ``r1`` along the horizontal of hand +z (``forward``), or ``r0`` the other way, by
         :data:`CYCLE_APEX_MARGIN`."""
         sim = self.sim
-        palm, _, obj, pos = sim._frame_floats()
+        palm, _, obj, pos = sim.frames()
         f = self._prism.faces[face]
         y, z = (f.r1 if forward else f.r0).tolist()
-        com = sim._object_com.tolist()
+        com = sim.object_com.tolist()
         d0 = com[0] - (pos[0] + obj[1] * y + obj[2] * z)
         d1 = com[1] - (pos[1] + obj[4] * y + obj[5] * z)
         z0, z1 = palm[2], palm[5]
@@ -1000,17 +1002,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- observation -----------------------------------------------------------------------
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
-        palm, _, obj, obj_pos = sim._frame_floats()
+        palm, _, obj, obj_pos = sim.frames()
         sensor = self.sensor
         noisy = sensor.noise_std != 0.0
         # The generator is read only for a noisy measurement.
-        vision = sensor._measure_flat(obj, obj_pos, self.np_random if noisy else None)
+        vision = sensor.measure_flat(obj, obj_pos, self.np_random if noisy else None)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         # A noiseless sensor's corners are the object's own, so their fit gives its orientation
         # back (to rounding, about 1e-16), and the angle is read from that orientation instead.
         if noisy:
-            r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision)
+            _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation_floats(vision)
         else:
             r01, r11, r21 = obj[1], obj[4], obj[7]
         _, p01, p02, _, p11, p12, _, p21, p22 = palm
@@ -1022,9 +1024,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self._qvel[self._hand_qvel],
                 self._qpos[self._arm_qpos],
             )
-        palm_quat = matrix_to_quaternion(palm)
+        palm_quat = self._palm_quat
+        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         observation = np.concatenate(
-            (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
+            (vision, joints[0], joints[1], joints[2], sim.palm_position, palm_quat)
         )
         achieved = (math.cos(angle), math.sin(angle))
         # Fresh arrays, handed out as they are: the env keeps this dict only to return a copy
@@ -1195,15 +1198,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> dict[str, Any]:
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
-        palm, _, obj, obj_pos = sim._frame_floats()
-        quat = sim._object_xquat.copy()  # MuJoCo's own, from which xmat was made
-        w0, w1, w2, v0, v1, v2 = sim._object_cvel.tolist()  # angular, then linear
+        palm, _, obj, obj_pos = sim.frames()
+        quat = sim.object_quat.copy()  # MuJoCo's own, from which xmat was made
+        w0, w1, w2, v0, v1, v2 = sim.object_cvel.tolist()  # angular, then linear
         velocity = np.array([v0, v1, v2, w0, w1, w2])
         speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
         spin = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        face = sim._resting_face_of(obj, palm)
-        contacts, on_table, on_floor, held = sim._contact_summary()
+        face = sim.resting_face()
+        contacts, on_table, on_floor, held = sim.contact_summary()
         # Resting on the hand: supported from below by the palm or the straight fingers only,
         # not held by a finger from the side, not touching the table.
         on_hand = contacts > 0 and not (held or on_table or on_floor)
@@ -1216,7 +1219,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         # The palm's tilt: the angle of hand +z (the third column) below the horizontal (the
         # paper's theta).
         tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
-        pos = sim._object_pos.copy()
+        pos = sim.object_position.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
         # finite arrays as they are, so testing a sum is enough (obj_pos: pos, as floats; the
         # quaternion is finite when the rotation it comes from, obj, is).
@@ -1271,7 +1274,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
             self._object_mass = prism.mass
         if rot is None:
-            rot = self.sim._object_xmat.tolist()
+            rot = self.sim.frames().object_rot
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         b0 = r00 * w0 + r10 * w1 + r20 * w2
         b1 = r01 * w0 + r11 * w1 + r21 * w2

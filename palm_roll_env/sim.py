@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import cast
+from typing import NamedTuple, cast
 
 import mujoco
 import numpy as np
@@ -39,7 +39,31 @@ from palm_roll_env.prism import PrismSpec
 from palm_roll_env.rendering import OffscreenRenderer, camera_index
 from palm_roll_env.scene import ShapeVariation, build_model
 
-__all__ = ["HandSim"]
+__all__ = ["ContactSummary", "Frames", "HandSim"]
+
+
+class Frames(NamedTuple):
+    """The palm's and the object's world frames as Python floats (orientations: the 9 entries
+    of the 3x3 rotation, row by row), as :meth:`HandSim.frames` reads them."""
+
+    palm_rot: list[float]
+    palm_pos: list[float]
+    object_rot: list[float]
+    object_pos: list[float]
+
+
+class ContactSummary(NamedTuple):
+    """The object's contacts, as :meth:`HandSim.contact_summary` reads them."""
+
+    #: Contacts between the object and the hand (palm or fingers).
+    hand_contacts: int
+    #: Whether the object touches the table.
+    on_table: bool
+    #: Whether it touches the floor.
+    on_floor: bool
+    #: Whether a finger or the thumb holds it: some hand contact lies more than
+    #: :data:`~palm_roll_env.constants.PALM_SURFACE_TOLERANCE` above the palm plane.
+    held: bool
 
 
 def as_index(ids: NDArray[np.intp]) -> slice | NDArray[np.intp]:
@@ -74,6 +98,13 @@ def _below_palm_plane(
     return bool(np.all(in_hand[:, 1] <= 1e-9))
 
 
+def _read_only(view: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A read-only view of ``view`` (which itself stays writable)."""
+    out = view.view()
+    out.flags.writeable = False
+    return out
+
+
 def _ids(model: mujoco.MjModel, kind: mujoco.mjtObj, names: tuple[str, ...]) -> NDArray[np.intp]:
     ids = np.array([mujoco.mj_name2id(model, kind, name) for name in names], dtype=np.intp)
     missing = [name for name, i in zip(names, ids, strict=True) if i < 0]
@@ -100,9 +131,9 @@ class HandSim:
     def __init__(self, prism: PrismSpec, variation: ShapeVariation | None = None) -> None:
         #: Inside a readout bracket: the contact summary and contacts worked out so far.
         self._reading = False
-        self._summary: tuple[int, bool, bool, bool] | None = None
+        self._summary: ContactSummary | None = None
         self._contacts: tuple[NDArray[np.intp], NDArray[np.float64]] | None = None
-        self._frames: tuple[list[float], list[float], list[float], list[float]] | None = None
+        self._frames: Frames | None = None
         self.prism = prism
         self.variation = variation or ShapeVariation()
         self.model = build_model(prism, self.variation)
@@ -152,19 +183,18 @@ class HandSim:
         self._object_pos = d.xpos[self.object_body]
         self._object_rot = d.xmat[self.object_body].reshape(3, 3)
         self._object_com = d.xipos[self.object_body]
-        #: The same orientations as flat 9-vectors (tolist gives the 9 floats row by row).
+        #: The orientations as flat 9-vectors (tolist gives the 9 floats row by row).
         self._palm_xmat = d.site_xmat[self.palm_site]
         self._object_xmat = d.xmat[self.object_body]
-        #: MuJoCo's own quaternion of the object, from which its xmat is made.
-        self._object_xquat = d.xquat[self.object_body]
-        # MuJoCo's velocity of the object (angular, then linear), expressed at the centre of
-        # mass of the object's subtree: the object is a body of its own (a free joint, no
-        # children), so that is its own centre of mass (to rounding, ~1e-17 m), and cvel is
-        # what mj_objectVelocity gives for it (to ~1e-15), without a call into the bindings.
         body = self.object_body
         if m.body_rootid[body] != body or np.any(m.body_parentid[body + 1 :] == body):
             raise RuntimeError("the scene's object must be a root body without children")
-        self._object_cvel = d.cvel[body]
+        # Read-only views for the public properties.
+        self._object_quat_view = _read_only(d.xquat[body])
+        self._object_cvel_view = _read_only(d.cvel[body])
+        self._object_com_view = _read_only(self._object_com)
+        self._palm_pos_view = _read_only(self._palm_pos)
+        self._object_pos_view = _read_only(self._object_pos)
         #: MuJoCo's contact list of this data: the bindings hold one for the data's lifetime
         #: (``d.contact is d.contact``) and its fields follow ncon, so it is looked up once.
         self._contact_list = d.contact
@@ -195,13 +225,13 @@ class HandSim:
         self._reading = False
         self._summary = self._contacts = self._frames = None
 
-    def _frame_floats(self) -> tuple[list[float], list[float], list[float], list[float]]:
+    def frames(self) -> Frames:
         """The palm's and the object's orientation (9 entries, row by row) and position, as
-        floats: (palm rotation, palm position, object rotation, object position). Read once
-        per readout bracket (the step's readings all start from them), afresh outside one."""
+        floats. Read once per readout bracket (the step's readings all start from them),
+        afresh outside one."""
         found = self._frames
         if found is None:
-            found = (
+            found = Frames(
                 self._palm_xmat.tolist(),
                 self._palm_pos.tolist(),
                 self._object_xmat.tolist(),
@@ -269,6 +299,40 @@ class HandSim:
         self._state_changed()
 
     # --- reading ------------------------------------------------------------------------
+    @property
+    def palm_position(self) -> NDArray[np.float64]:
+        """World position (3,) of the hand frame's origin: a read-only view that follows the
+        state."""
+        return self._palm_pos_view
+
+    @property
+    def object_position(self) -> NDArray[np.float64]:
+        """World position (3,) of the object frame's origin: a read-only view."""
+        return self._object_pos_view
+
+    @property
+    def object_quat(self) -> NDArray[np.float64]:
+        """MuJoCo's world orientation (4,) of the object, quaternion (w, x, y, z), from which
+        its rotation matrix is made: a read-only view."""
+        return self._object_quat_view
+
+    @property
+    def object_com(self) -> NDArray[np.float64]:
+        """World position (3,) of the object's centre of mass: a read-only view."""
+        return self._object_com_view
+
+    @property
+    def object_cvel(self) -> NDArray[np.float64]:
+        """MuJoCo's velocity (6,) of the object, angular then linear, at its centre of mass: a
+        read-only view.
+
+        MuJoCo expresses ``cvel`` at the centre of mass of the body's subtree; the object is a
+        body of its own (a free joint, no children), so that is its own centre of mass (to
+        rounding, ~1e-17 m), and this is what ``mj_objectVelocity`` gives for it (to ~1e-15),
+        without a call into the bindings. :meth:`object_velocity` is that call.
+        """
+        return self._object_cvel_view
+
     def palm_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """World position and 3x3 orientation of the hand frame."""
         return (
@@ -297,7 +361,7 @@ class HandSim:
 
     def com_distance(self) -> float:
         """Distance (m) of the object's centre of mass from the palm centre (``|com_in_hand|``)."""
-        return math.dist(self._object_com.tolist(), self._frame_floats()[1])
+        return math.dist(self._object_com.tolist(), self.frames()[1])
 
     def object_rot_in_hand(self) -> NDArray[np.float64]:
         """Orientation of the object frame in the hand frame."""
@@ -310,12 +374,7 @@ class HandSim:
         f's outward normal (0, ny, nz) in the object frame has the hand-y component
         ``ny u1 + nz u2`` with ``u = R_object^T n_palm``; the first face with the least wins.
         """
-        palm, _, obj, _ = self._frame_floats()
-        return self._resting_face_of(obj, palm)
-
-    def _resting_face_of(self, obj: list[float], palm: list[float]) -> int:
-        """:meth:`resting_face` from the object's and the palm's 3x3 orientations, each as its
-        9 entries row by row (the step reads them once for all of its readings)."""
+        palm, _, obj, _ = self.frames()
         _, o01, o02, _, o11, o12, _, o21, o22 = obj
         n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the palm rotation's second column
         u1 = o01 * n0 + o11 * n1 + o21 * n2
@@ -350,15 +409,16 @@ class HandSim:
         other = np.where(mine[:, 0], geoms[:, 1], geoms[:, 0])[touching]
         return other, contact.dist[touching]
 
-    def _contact_summary(self) -> tuple[int, bool, bool, bool]:
-        """Of the object: (contacts with the hand, touches the table, touches the floor, held).
+    def contact_summary(self) -> ContactSummary:
+        """The object's contacts with the hand, the table and the floor, and whether it is held.
 
-        Held: some hand contact lies more than :data:`PALM_SURFACE_TOLERANCE` above the palm
-        plane (hand y), i.e. a finger or the thumb touches it from the side or from above. A
-        contact with the scene's palm box is never that high: it lies where the two geoms
-        overlap, so at most its penetration depth (well under a millimetre) above the box,
-        whose top face is the palm plane. Only the other hand contacts are read for their
-        height (all of them, should the box not lie below the plane: see _below_palm_plane).
+        Read once per readout bracket, afresh outside one. Held: some hand contact lies more
+        than :data:`PALM_SURFACE_TOLERANCE` above the palm plane (hand y), i.e. a finger or
+        the thumb touches it from the side or from above. A contact with the scene's palm box
+        is never that high: it lies where the two geoms overlap, so at most its penetration
+        depth (well under a millimetre) above the box, whose top face is the palm plane. Only
+        the other hand contacts are read for their height (all of them, should the box not lie
+        below the plane: see _below_palm_plane).
         """
         found = self._summary
         if found is not None:
@@ -392,7 +452,7 @@ class HandSim:
         held = False
         if raised:
             # Height of each hand contact above the palm plane: (p - palm) . n_palm.
-            palm, (x, y, z), _, _ = self._frame_floats()
+            palm, (x, y, z), _, _ = self.frames()
             n0, n1, n2 = palm[1], palm[4], palm[7]  # hand +y: the rotation's second column
             points = contact.pos.tolist()
             for i in raised:
@@ -400,18 +460,18 @@ class HandSim:
                 if (p0 - x) * n0 + (p1 - y) * n1 + (p2 - z) * n2 > PALM_SURFACE_TOLERANCE:
                     held = True
                     break
-        summary = (count, table, floor, held)
+        summary = ContactSummary(count, table, floor, held)
         if self._reading:
             self._summary = summary
         return summary
 
     def hand_contact_count(self) -> int:
         """Number of contacts between the object and the hand (palm or fingers)."""
-        return self._contact_summary()[0]
+        return self.contact_summary()[0]
 
     def object_touches_world(self) -> tuple[bool, bool]:
         """Whether the object touches (the table, the floor)."""
-        _, table, floor, _ = self._contact_summary()
+        _, table, floor, _ = self.contact_summary()
         return table, floor
 
     def object_touches_palm(self) -> bool:

@@ -10,37 +10,37 @@ three are never collinear.
 rigid fit of the known corner positions (Kabsch on centred point sets, as
 :meth:`scipy.spatial.transform.Rotation.align_vectors` computes it). It is what controllers use;
 they never see the simulator's true pose. :class:`PoseEstimator` is the same fit for one fixed
-set of model points, for the step path: it centres them once and skips the argument checks.
+set of model points, prepared once.
 
-The fit runs in the step path of the environments and of the controllers, so it is written out
-here rather than called through ``Rotation``. The tracked corners of the default sensor (any
-three, or more on one face) are coplanar, and then the fit has a closed form with no SVD: with
-``a_i`` the corners' coordinates in an orthonormal basis (e1, e2) of their plane (found once),
-the images ``R e1, R e2`` are the orthonormal polar factor of ``C = sum_i (q_i - mean q) a_i^T``,
-``C (C^T C)^(-1/2)``, the 2x2 inverse square root in closed form, and ``R n = R e1 x R e2`` for
-the plane's normal n. That is the Kabsch rotation (SciPy's answer) in exact arithmetic; in
-floating point the two agree to rounding (about 1e-15). Corners that are not coplanar go through
-the SVD of the 3x3 cross-covariance and SciPy's quaternion round trip, written out. Degenerate
-point sets (where SciPy warns that the rotation is not uniquely defined) and non-finite points
-go through SciPy itself, for its warning and errors.
+The tracked corners of the default sensor (any three, or more on one face) are coplanar, and
+then the fit has a closed form with no SVD (:func:`planar_rotation`), which the step path of the
+environments and the controllers use. Other point sets go through SciPy.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-try:  # NumPy's SVD kernel without the wrapper (argument checks, error-state context).
-    from numpy.linalg import _umath_linalg
+__all__ = [
+    "PoseEstimator",
+    "VisionSensor",
+    "estimate_pose",
+    "matrix_to_quat",
+    "planar_rotation",
+    "spread_corners",
+]
 
-    _SVD = _umath_linalg.svd_f
-except (ImportError, AttributeError):  # pragma: no cover - other NumPy layouts
-    _SVD = None
-
-__all__ = ["PoseEstimator", "VisionSensor", "estimate_pose", "quat_to_matrix", "spread_corners"]
+#: Centred model points whose smallest singular value is below this share of the largest are
+#: coplanar (the closed-form fit); three points always are.
+_COPLANAR = 1e-9
+#: The closed-form fit hands over to SciPy when det(C^T C) / trace(C^T C)^2 is below this,
+#: i.e. the observed points are close to collinear (ratio of singular values below ~1e-8).
+_WELL_POSED = 1e-16
 
 
 def spread_corners(corners: NDArray[np.float64], count: int) -> NDArray[np.intp]:
@@ -84,11 +84,14 @@ def estimate_pose(
         )
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise ValueError("estimate_pose got NaN or inf among the points")
-    global _last_estimator
-    estimator = _last_estimator
-    if estimator is None or estimator._shape != p.shape or estimator._key != p.tobytes():
-        estimator = _last_estimator = PoseEstimator(p)
-    return estimator.pose(q)
+    return _estimator(p.tobytes(), p.shape).pose(q)
+
+
+@functools.lru_cache(maxsize=16)
+def _estimator(points: bytes, shape: tuple[int, ...]) -> PoseEstimator:
+    """The (immutable) estimator of the model points given as bytes: estimate_pose is called
+    with the same few sets of model points over and over."""
+    return PoseEstimator(np.frombuffer(points).reshape(shape))
 
 
 def _scipy_fit(
@@ -109,104 +112,84 @@ def _scipy_fit(
     return q_mean - rot @ p_mean, rot
 
 
-def quat_to_matrix(x: float, y: float, z: float, w: float) -> list[list[float]]:
-    """The 3x3 rotation of the unit quaternion (x, y, z, w), as SciPy's ``as_matrix``."""
-    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
-    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    return [
-        [x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
-        [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
-        [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2],
-    ]
-
-
 def matrix_to_quat(m: list[list[float]]) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of an orthogonal 3x3 matrix, as SciPy computes it."""
-    d0, d1, d2 = m[0][0], m[1][1], m[2][2]
-    d3 = d0 + d1 + d2
-    choice, top = 0, d0
-    if d1 > top:
-        choice, top = 1, d1
-    if d2 > top:
-        choice, top = 2, d2
-    if d3 > top:
-        choice = 3
-    q = [0.0, 0.0, 0.0, 0.0]
-    if choice != 3:
-        i = choice
-        j = (i + 1) % 3
-        k = (j + 1) % 3
-        q[i] = 1 - d3 + 2 * m[i][i]
-        q[j] = m[j][i] + m[i][j]
-        q[k] = m[k][i] + m[i][k]
-        q[3] = m[k][j] - m[j][k]
-    else:
-        q[0] = m[2][1] - m[1][2]
-        q[1] = m[0][2] - m[2][0]
-        q[2] = m[1][0] - m[0][1]
-        q[3] = 1 + d3
-    x, y, z, w = q
-    norm = math.sqrt((x * x + y * y + z * z) + w * w)
-    return x / norm, y / norm, z / norm, w / norm
+    """The unit quaternion (x, y, z, w) of an orthogonal 3x3 matrix, SciPy's ``from_matrix``."""
+    x, y, z, w = Rotation.from_matrix(m).as_quat().tolist()
+    return x, y, z, w
 
 
-#: A closed-form fit kept in the memo: the estimator that made it and its frame.
-_Frame = tuple["PoseEstimator", tuple[float, ...]]
-#: The last fit of :class:`PoseEstimator`: (model points, observed points, rotation, frame):
-#: two byte strings; the rotation's 9 entries (an immutable tuple; callers get arrays made from
-#: it) or None; for the closed-form fit the estimator that made it with the images
-#: ``R e1, R e2, R n`` of its plane's basis (9 floats), or None. The environment fits the
-#: vision block of every observation and a controller fed that observation fits the same block
-#: again; this one-entry memo of a pure function gives the second caller the first's rotation
-#: instead of a second fit. The environment itself needs one column of the rotation, so it
-#: leaves the rotation None and the frame in the memo; whoever asks for the whole rotation
-#: composes it from the frame (the same expressions on the same basis, the same numbers) and
-#: puts it in the memo.
-_last_fit: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None] | None = None
-#: The estimator :func:`estimate_pose` made last (it is called with the same model points).
-_last_estimator: PoseEstimator | None = None
-#: Centred model points whose smallest singular value is below this share of the largest are
-#: coplanar (the closed-form fit); three points always are.
-_COPLANAR = 1e-9
-#: The closed-form fit hands over to the SVD when det(C^T C) / trace(C^T C)^2 is below this,
-#: i.e. the observed points are close to collinear (ratio of singular values below ~1e-8).
-_WELL_POSED = 1e-16
+def planar_rotation(
+    coords: list[list[float]],
+    basis: tuple[list[float], list[float], list[float]],
+    observed: list[float],
+    mean: tuple[float, float, float] | None = None,
+) -> tuple[float, ...] | None:
+    """The Kabsch rotation of coplanar model points in closed form, its 9 entries row by row.
 
+    ``coords`` are the centred model points' coordinates ``a_i`` in an orthonormal basis
+    ``(e1, e2)`` of their plane, ``basis`` is ``(e1, e2, n)`` with ``n = e1 x e2``,
+    ``observed`` the observed points flat (x0, y0, z0, x1, ...) and ``mean`` their mean, if
+    known. The images ``R e1, R e2`` are the orthonormal polar factor ``C (C^T C)^(-1/2)`` of
+    ``C = sum_i (q_i - mean q) a_i^T``, the 2x2 inverse square root in closed form, and
+    ``R n = R e1 x R e2``; then ``R = [R e1, R e2, R n] [e1, e2, n]^T``. That is SciPy's
+    rotation in exact arithmetic; in floating point the two agree to rounding (about 1e-15).
 
-def _cross_covariance_of_three(
-    values: list[float], coords: list[list[float]]
-) -> tuple[float, float, float, float, float, float]:
-    """The columns c, d of ``C = sum_i (q_i - mean q) a_i^T`` for three points, as
-    :meth:`PoseEstimator._planar_frame`'s loops sum them (the same operations in the same
-    order, from 0.0), without the loops' iterators: the step path's default sensor."""
-    x0, y0, z0, x1, y1, z1, x2, y2, z2 = values
-    mx = ((0.0 + x0) + x1 + x2) / 3
-    my = ((0.0 + y0) + y1 + y2) / 3
-    mz = ((0.0 + z0) + z1 + z2) / 3
-    (a10, a20), (a11, a21), (a12, a22) = coords
-    qx, qy, qz = x0 - mx, y0 - my, z0 - mz
-    c0, c1, c2 = 0.0 + qx * a10, 0.0 + qy * a10, 0.0 + qz * a10
-    d0, d1, d2 = 0.0 + qx * a20, 0.0 + qy * a20, 0.0 + qz * a20
-    qx, qy, qz = x1 - mx, y1 - my, z1 - mz
-    c0, c1, c2 = c0 + qx * a11, c1 + qy * a11, c2 + qz * a11
-    d0, d1, d2 = d0 + qx * a21, d1 + qy * a21, d2 + qz * a21
-    qx, qy, qz = x2 - mx, y2 - my, z2 - mz
-    c0, c1, c2 = c0 + qx * a12, c1 + qy * a12, c2 + qz * a12
-    d0, d1, d2 = d0 + qx * a22, d1 + qy * a22, d2 + qz * a22
-    return c0, c1, c2, d0, d1, d2
+    Returns None when the points are not finite or the observed ones are close to collinear
+    (leave those to SciPy, for its warning and errors).
+    """
+    k = len(coords)
+    if mean is None:
+        x = y = z = 0.0
+        for i in range(0, 3 * k, 3):
+            x += observed[i]
+            y += observed[i + 1]
+            z += observed[i + 2]
+        mean = (x / k, y / k, z / k)
+    mx, my, mz = mean
+    # C = sum_i (q_i - mean q) a_i^T, by its two columns c and d.
+    c0 = c1 = c2 = d0 = d1 = d2 = 0.0
+    for i, (a1, a2) in enumerate(coords):
+        qx, qy, qz = observed[3 * i] - mx, observed[3 * i + 1] - my, observed[3 * i + 2] - mz
+        c0 += qx * a1
+        c1 += qy * a1
+        c2 += qz * a1
+        d0 += qx * a2
+        d1 += qy * a2
+        d2 += qz * a2
+    # G = C^T C; G^(-1/2) = adj(G + sI) / (s t), s = sqrt(det G), t = sqrt(tr G + 2 s).
+    gcc = c0 * c0 + c1 * c1 + c2 * c2
+    gdd = d0 * d0 + d1 * d1 + d2 * d2
+    gcd = c0 * d0 + c1 * d1 + c2 * d2
+    det = gcc * gdd - gcd * gcd
+    trace = gcc + gdd
+    if not det > _WELL_POSED * trace * trace:  # also False for NaN
+        return None
+    s = math.sqrt(det)
+    f = 1.0 / (s * math.sqrt(trace + 2.0 * s))
+    hcc, hdd, hcd = (gdd + s) * f, (gcc + s) * f, gcd * f
+    u = (c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd)  # R e1
+    v = (d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd)  # R e2
+    w = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+    (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = basis
+    rot: list[float] = []
+    for ui, vi, wi in zip(u, v, w, strict=True):
+        rot += (
+            ui * e10 + vi * e20 + wi * n0,
+            ui * e11 + vi * e21 + wi * n1,
+            ui * e12 + vi * e22 + wi * n2,
+        )
+    return tuple(rot)
 
 
 class PoseEstimator:
     """:func:`estimate_pose` for one fixed set of model points, prepared once.
 
     ``rotation(observed)`` and ``pose(observed)`` give what ``estimate_pose(model_points,
-    observed)`` gives, without re-checking the shapes (the caller guarantees a (k, 3) float
-    array); non-finite points still raise its ValueError. ``rotation_floats`` and
+    observed)`` gives, without re-checking the shapes (the caller guarantees a (k, 3) or flat
+    (3k,) float array); non-finite points still raise its ValueError. ``rotation_floats`` and
     ``pose_floats`` give the same numbers as Python floats, for callers that go on in float
-    arithmetic. Coplanar model points (the plane's
-    basis found once) take the closed-form fit of the module docstring, others the SVD. The
-    last rotation fitted (by any estimator of the same model points) is remembered, so fitting
-    the same points twice in a row costs one fit.
+    arithmetic. Coplanar model points (the plane's basis found once) take
+    :func:`planar_rotation`, others SciPy's ``align_vectors``.
     """
 
     def __init__(self, model_points: NDArray[np.float64]) -> None:
@@ -215,118 +198,36 @@ class PoseEstimator:
             raise ValueError(
                 f"PoseEstimator needs finite (k, 3) model points with k >= 3, {p.shape}"
             )
+        p.flags.writeable = False
         self.model_points = p
         self._p_mean = p.mean(axis=0)
         self._p_mean_floats = tuple(self._p_mean.tolist())
-        self._p_centred = p - self._p_mean
-        self._p_rows = self._p_centred.tolist()
-        self._key = p.tobytes()
         self._shape = p.shape
-        self._flat_shape = (p.size,)
         #: Coplanar points: their plane coordinates (a_i1, a_i2) and the basis e1, e2, n.
-        self._plane: tuple[list[list[float]], list[float], list[float], list[float]] | None = None
-        _, s, vh = np.linalg.svd(self._p_centred)
+        self._plane: tuple[list[list[float]], tuple[list[float], ...]] | None = None
+        centred = p - self._p_mean
+        _, s, vh = np.linalg.svd(centred)
         if s[0] > 0.0 and s[2] <= _COPLANAR * s[0]:
             e1, e2 = vh[0], vh[1]
-            normal = np.cross(e1, e2)
-            coords = np.stack((self._p_centred @ e1, self._p_centred @ e2), axis=1)
-            self._plane = (coords.tolist(), e1.tolist(), e2.tolist(), normal.tolist())
+            coords = np.stack((centred @ e1, centred @ e2), axis=1)
+            basis = (e1.tolist(), e2.tolist(), np.cross(e1, e2).tolist())
+            self._plane = (coords.tolist(), basis)
 
     def _fit(
         self, observed: NDArray[np.float64], mean: tuple[float, float, float] | None
     ) -> tuple[float, ...] | None:
-        """The rotation's 9 entries row by row, from the memo when these points were the last
-        ones fitted; None: leave it to SciPy. ``mean``: the observed points' mean, if known."""
-        global _last_fit
-        shape = observed.shape
-        key = observed.tobytes() if shape == self._shape or shape == self._flat_shape else None
-        last = _last_fit
-        if key is not None and last is not None and last[1] == key and last[0] == self._key:
-            return self._remembered(last)
-        rot: tuple[float, ...] | None = None
-        if self._plane is not None and key is not None:
-            rot = self._planar_rotation(observed.ravel().tolist(), mean)
-        if rot is None:
-            q = observed.reshape(self._shape) if key is not None else observed
-            q_mean = None if mean is None else np.array(mean)
-            matrix = self._rotation(self._p_rows, q, q_mean)
-            rot = None if matrix is None else tuple(matrix.ravel().tolist())
-        if rot is not None and key is not None and observed.dtype == np.float64:
-            _last_fit = (self._key, key, rot, None)
-        return rot
-
-    @staticmethod
-    def _remembered(
-        last: tuple[bytes, bytes, tuple[float, ...] | None, _Frame | None],
-    ) -> tuple[float, ...]:
-        """The rotation of the memo entry ``last``; composed from the frame by the estimator
-        that fitted it (on its own basis), and remembered, when only the frame was kept."""
-        global _last_fit
-        rot = last[2]
-        if rot is None:
-            kept = last[3]
-            assert kept is not None
-            rot = kept[0]._compose(kept[1])
-            _last_fit = (last[0], last[1], rot, kept)
-        return rot
-
-    def _rotation_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, ...]:
-        """:meth:`rotation_floats` of the points given as one flat (3k,) float64 vector (the
-        observation's vision block, which the caller guarantees): the same numbers, remembered
-        the same way, without the shape and dtype checks."""
-        global _last_fit
-        key = flat.tobytes()
-        last = _last_fit
-        if last is not None and last[1] == key and last[0] == self._key:
-            return self._remembered(last)
-        if self._plane is not None:
-            frame = self._planar_frame(flat.tolist(), None)
-            if frame is not None:
-                rot = self._compose(frame)
-                _last_fit = (self._key, key, rot, (self, frame))
-                return rot
-        return self.rotation_floats(flat.reshape(self._shape))
-
-    def _second_column_of_flat(self, flat: NDArray[np.float64]) -> tuple[float, float, float]:
-        """Column 1 of :meth:`_rotation_of_flat` (entries 1, 4, 7 of its 9): the same numbers.
-
-        The closed-form fit works out this column only and remembers its frame, from which a
-        later caller of the same points gets the whole rotation; other fits go through
-        :meth:`_rotation_of_flat`.
-        """
-        global _last_fit
-        key = flat.tobytes()
-        last = _last_fit
-        estimator: PoseEstimator = self
-        frame: tuple[float, ...] | None = None
-        if last is not None and last[1] == key and last[0] == self._key:
-            kept = last[3]
-            if kept is None:
-                _, r01, _, _, r11, _, _, r21, _ = self._remembered(last)
-                return r01, r11, r21
-            estimator, frame = kept
-        elif self._plane is not None:
-            frame = self._planar_frame(flat.tolist(), None)
-            if frame is not None:
-                _last_fit = (self._key, key, None, (self, frame))
-        if frame is None:
-            _, r01, _, _, r11, _, _, r21, _ = self._rotation_of_flat(flat)
-            return r01, r11, r21
-        plane = estimator._plane
-        assert plane is not None
-        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
-        _, (_, e11, _), (_, e21, _), (_, n1, _) = plane
-        return (
-            u0 * e11 + v0 * e21 + w0 * n1,
-            u1 * e11 + v1 * e21 + w1 * n1,
-            u2 * e11 + v2 * e21 + w2 * n1,
-        )
+        """The rotation's 9 entries row by row; None: leave it to SciPy."""
+        if self._plane is None or observed.size != 3 * self._shape[0]:
+            return None
+        coords, basis = self._plane
+        return planar_rotation(coords, basis, observed.ravel().tolist(), mean)
 
     def rotation_floats(self, observed: NDArray[np.float64]) -> tuple[float, ...]:
         """The fitted rotation's 9 entries, row by row, as floats (what :meth:`rotation` holds)."""
         rot = self._fit(observed, None)
         if rot is None:
-            return tuple(_scipy_fit(self.model_points, observed)[1].ravel().tolist())
+            q = observed.reshape(self._shape)
+            return tuple(_scipy_fit(self.model_points, q)[1].ravel().tolist())
         return rot
 
     def pose_floats(
@@ -336,7 +237,7 @@ class PoseEstimator:
 
         The position is ``mean(q) - R mean(p)``; :meth:`pose` gives the same numbers as arrays.
         """
-        rows = observed.tolist()
+        rows = observed.reshape(self._shape).tolist()
         x = y = z = 0.0
         for qx, qy, qz in rows:
             x += qx
@@ -346,16 +247,15 @@ class PoseEstimator:
         mx, my, mz = x / k, y / k, z / k
         rot = self._fit(observed, (mx, my, mz))
         if rot is None:
-            origin, matrix = _scipy_fit(self.model_points, observed)
-            return (*origin.tolist(),), tuple(matrix.ravel().tolist())  # type: ignore[return-value]
+            _, matrix = _scipy_fit(self.model_points, observed.reshape(self._shape))
+            rot = tuple(matrix.ravel().tolist())
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         p0, p1, p2 = self._p_mean_floats
-        origin = (
+        return (
             mx - (r00 * p0 + r01 * p1 + r02 * p2),
             my - (r10 * p0 + r11 * p1 + r12 * p2),
             mz - (r20 * p0 + r21 * p1 + r22 * p2),
-        )
-        return origin, rot
+        ), rot
 
     def rotation(self, observed: NDArray[np.float64]) -> NDArray[np.float64]:
         """The fitted 3x3 rotation."""
@@ -368,170 +268,6 @@ class PoseEstimator:
         origin, rot = self.pose_floats(observed)
         return np.array(origin), np.array(rot).reshape(3, 3)
 
-    def _planar_rotation(
-        self, values: list[float], mean: tuple[float, float, float] | None
-    ) -> tuple[float, ...] | None:
-        """The closed-form fit for coplanar model points (module docstring); None: use the SVD.
-
-        ``values``: the observed points' coordinates, flat (x0, y0, z0, x1, ...). None when the
-        points are not finite or the observed ones are close to collinear.
-        """
-        frame = self._planar_frame(values, mean)
-        return None if frame is None else self._compose(frame)
-
-    def _planar_frame(
-        self, values: list[float], mean: tuple[float, float, float] | None
-    ) -> tuple[float, ...] | None:
-        """The closed-form fit's images ``R e1, R e2, R n`` of the plane's basis (9 floats, by
-        vector); None as :meth:`_planar_rotation`. :meth:`_compose` makes the rotation."""
-        plane = self._plane
-        assert plane is not None
-        coords = plane[0]
-        if len(coords) == 3 and mean is None:  # the default sensor: the same sums, written out
-            c0, c1, c2, d0, d1, d2 = _cross_covariance_of_three(values, coords)
-            return self._frame_of(c0, c1, c2, d0, d1, d2)
-        if mean is None:
-            x = y = z = 0.0
-            it = iter(values)
-            for qx, qy, qz in zip(it, it, it, strict=True):
-                x += qx
-                y += qy
-                z += qz
-            k = len(coords)
-            mx, my, mz = x / k, y / k, z / k
-        else:
-            mx, my, mz = mean
-        # C = sum_i (q_i - mean q) a_i^T, by its two columns c and d.
-        c0 = c1 = c2 = d0 = d1 = d2 = 0.0
-        it = iter(values)
-        for (a1, a2), qx, qy, qz in zip(coords, it, it, it, strict=True):
-            qx -= mx
-            qy -= my
-            qz -= mz
-            c0 += qx * a1
-            c1 += qy * a1
-            c2 += qz * a1
-            d0 += qx * a2
-            d1 += qy * a2
-            d2 += qz * a2
-        return self._frame_of(c0, c1, c2, d0, d1, d2)
-
-    @staticmethod
-    def _frame_of(
-        c0: float, c1: float, c2: float, d0: float, d1: float, d2: float
-    ) -> tuple[float, ...] | None:
-        """:meth:`_planar_frame` from the columns c, d of the cross-covariance C."""
-        # G = C^T C; G^(-1/2) = adj(G + sI) / (s t), s = sqrt(det G), t = sqrt(tr G + 2 s).
-        gcc = c0 * c0 + c1 * c1 + c2 * c2
-        gdd = d0 * d0 + d1 * d1 + d2 * d2
-        gcd = c0 * d0 + c1 * d1 + c2 * d2
-        det = gcc * gdd - gcd * gcd
-        trace = gcc + gdd
-        if not det > _WELL_POSED * trace * trace:  # also False for NaN
-            return None
-        s = math.sqrt(det)
-        f = 1.0 / (s * math.sqrt(trace + 2.0 * s))
-        hcc = (gdd + s) * f
-        hdd = (gcc + s) * f
-        hcd = gcd * f
-        # R e1 = u, R e2 = v (the polar factor C G^(-1/2)), R n = u x v.
-        u0, u1, u2 = c0 * hcc - d0 * hcd, c1 * hcc - d1 * hcd, c2 * hcc - d2 * hcd
-        v0, v1, v2 = d0 * hdd - c0 * hcd, d1 * hdd - c1 * hcd, d2 * hdd - c2 * hcd
-        w0, w1, w2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
-        return u0, u1, u2, v0, v1, v2, w0, w1, w2
-
-    def _compose(self, frame: tuple[float, ...]) -> tuple[float, ...]:
-        """The rotation's 9 entries, row by row, from the frame of :meth:`_planar_frame`:
-        ``R = [R e1, R e2, R n] [e1, e2, n]^T``."""
-        plane = self._plane
-        assert plane is not None
-        _, (e10, e11, e12), (e20, e21, e22), (n0, n1, n2) = plane
-        u0, u1, u2, v0, v1, v2, w0, w1, w2 = frame
-        return (
-            u0 * e10 + v0 * e20 + w0 * n0,
-            u0 * e11 + v0 * e21 + w0 * n1,
-            u0 * e12 + v0 * e22 + w0 * n2,
-            u1 * e10 + v1 * e20 + w1 * n0,
-            u1 * e11 + v1 * e21 + w1 * n1,
-            u1 * e12 + v1 * e22 + w1 * n2,
-            u2 * e10 + v2 * e20 + w2 * n0,
-            u2 * e11 + v2 * e21 + w2 * n1,
-            u2 * e12 + v2 * e22 + w2 * n2,
-        )
-
-    @staticmethod
-    def _rotation(
-        p_centred: list[list[float]],
-        q: NDArray[np.float64],
-        q_mean: NDArray[np.float64] | None = None,
-    ) -> NDArray[np.float64] | None:
-        """Kabsch on the centred sets as SciPy's ``align_vectors`` does it; None: ask SciPy.
-
-        The cross-covariance ``einsum("ji,jk->ik", q - mean(q), p_centred)`` is summed here in
-        floats in einsum's order (plain sums of products, no fused multiply-adds), the SVD and
-        the product ``u @ vh`` are NumPy's (LAPACK, BLAS), and the quaternion round trip of
-        SciPy's Cython code is repeated operation for operation. The mean of ``q`` is summed
-        row after row, as ``np.add.reduce(q, 0)`` sums it, when ``q_mean`` is not given.
-        """
-        if _SVD is None:  # pragma: no cover - other NumPy layouts
-            return None
-        rows = q.tolist()
-        k = len(rows)
-        if q_mean is None:
-            x, y, z = rows[0]
-            for row in rows[1:]:
-                x += row[0]
-                y += row[1]
-                z += row[2]
-            mx, my, mz = x / k, y / k, z / k
-        else:
-            mx, my, mz = q_mean.tolist()
-        b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
-        for (qx, qy, qz), (px, py, pz) in zip(rows, p_centred, strict=True):
-            qx -= mx
-            qy -= my
-            qz -= mz
-            b00 += qx * px
-            b01 += qx * py
-            b02 += qx * pz
-            b10 += qy * px
-            b11 += qy * py
-            b12 += qy * pz
-            b20 += qz * px
-            b21 += qz * py
-            b22 += qz * pz
-        if not math.isfinite(b00 + b01 + b02 + b10 + b11 + b12 + b20 + b21 + b22):
-            return None  # SciPy raises on non-finite points
-        u, s, vh = _SVD(np.array([b00, b01, b02, b10, b11, b12, b20, b21, b22]).reshape(3, 3))
-        m = u.dot(vh).tolist()
-        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
-        det = m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20)
-        det += m02 * (m10 * m21 - m11 * m20)
-        s0, s1, s2 = s.tolist()
-        if det < 0:  # an improper rotation: flip the last singular direction
-            s2 = -s2
-            u[:, -1] = -u[:, -1]
-            m = u.dot(vh).tolist()
-        if not s1 + s2 >= 1e-16 * s0:
-            return None  # degenerate (SciPy warns) or an SVD that did not converge
-        x, y, z, w = matrix_to_quat(m)
-        # quat_to_matrix, flat.
-        x2, y2, z2, w2 = x * x, y * y, z * z, w * w
-        xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-        return np.array(
-            [
-                x2 - y2 - z2 + w2,
-                2 * (xy - zw),
-                2 * (xz + yw),
-                2 * (xy + zw),
-                -x2 + y2 - z2 + w2,
-                2 * (yz - xw),
-                2 * (xz - yw),
-                2 * (yz + xw),
-                -x2 - y2 + z2 + w2,
-            ]
-        ).reshape(3, 3)
-
 
 class VisionSensor:
     """Noisy world positions of a fixed set of the object's corners.
@@ -543,15 +279,15 @@ class VisionSensor:
 
     Attributes:
         indices: Which corners are tracked.
-        model_points: Their (count, 3) object-frame positions.
+        model_points: Their (count, 3) object-frame positions (read-only).
     """
 
     def __init__(self, corners: NDArray[np.float64], count: int, noise_std: float) -> None:
         self.indices = spread_corners(np.asarray(corners, dtype=float), count)
         self.model_points = np.asarray(corners, dtype=float)[self.indices]
-        #: The rows of model_points as float tuples, and the array they were read from.
-        self._rows: tuple[tuple[float, ...], ...] = ()
-        self._rows_of: NDArray[np.float64] | None = None
+        self.model_points.flags.writeable = False
+        #: The rows of model_points as floats.
+        self._rows = [tuple(row) for row in self.model_points.tolist()]
         self.noise_std = noise_std
 
     @property
@@ -571,43 +307,26 @@ class VisionSensor:
         self, pos: NDArray[np.float64], rot: NDArray[np.float64], rng: np.random.Generator
     ) -> NDArray[np.float64]:
         """World positions (count, 3) of the tracked corners of an object at pose (pos, rot)."""
-        flat = self._measure_flat(rot.ravel().tolist(), pos.tolist(), rng)
+        flat = self.measure_flat(rot.ravel().tolist(), pos.tolist(), rng)
         return flat.reshape(-1, 3)
 
-    def _measure_flat(
+    def measure_flat(
         self, rot: list[float], pos: list[float], rng: np.random.Generator | None
     ) -> NDArray[np.float64]:
         """:meth:`measure` flat, (3 count,), from the rotation's 9 entries row by row and the
-        position as floats: the same numbers and the same draws from ``rng``, which is read
-        only when there is noise, and may be None then."""
-        points = self.model_points
-        if points is not self._rows_of:  # model_points reassigned: its rows afresh
-            self._rows, self._rows_of = tuple(map(tuple, points.tolist())), points
+        position as floats (as :meth:`HandSim.frames` gives them): the same numbers and the
+        same draws from ``rng``, which is read only when there is noise, and may be None then.
+        """
         # model_points @ rot.T + pos, in floats (a few dozen products: no BLAS call).
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         x, y, z = pos
-        rows = self._rows
-        if len(rows) == 3:  # the default sensor: the loop below, written out
-            (px0, py0, pz0), (px1, py1, pz1), (px2, py2, pz2) = rows
-            exact = [
-                r00 * px0 + r01 * py0 + r02 * pz0 + x,
-                r10 * px0 + r11 * py0 + r12 * pz0 + y,
-                r20 * px0 + r21 * py0 + r22 * pz0 + z,
-                r00 * px1 + r01 * py1 + r02 * pz1 + x,
-                r10 * px1 + r11 * py1 + r12 * pz1 + y,
-                r20 * px1 + r21 * py1 + r22 * pz1 + z,
-                r00 * px2 + r01 * py2 + r02 * pz2 + x,
-                r10 * px2 + r11 * py2 + r12 * pz2 + y,
-                r20 * px2 + r21 * py2 + r22 * pz2 + z,
-            ]
-        else:
-            exact = []
-            for px, py, pz in rows:
-                exact += (
-                    r00 * px + r01 * py + r02 * pz + x,
-                    r10 * px + r11 * py + r12 * pz + y,
-                    r20 * px + r21 * py + r22 * pz + z,
-                )
+        exact: list[float] = []
+        for px, py, pz in self._rows:
+            exact += (
+                r00 * px + r01 * py + r02 * pz + x,
+                r10 * px + r11 * py + r12 * pz + y,
+                r20 * px + r21 * py + r22 * pz + z,
+            )
         flat = np.array(exact)
         if self._noise_std == 0.0:
             return flat

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib
 from pathlib import Path
 
@@ -39,3 +40,99 @@ def test_the_layers_contract_names_the_three_floors_top_down() -> None:
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
     layers = [c["layers"] for c in config["contracts"] if c["type"] == "layers"]
     assert layers == [["benchmarks", "controllers", "palm_roll_env"]]
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _own_private_names(tree: ast.Module) -> set[str]:
+    """The private names the module's own classes define: methods, class attributes and the
+    ``self.<name>`` / ``cls.<name>`` they assign."""
+    names: set[str] = set()
+    for cls in (node for node in ast.walk(tree) if isinstance(node, ast.ClassDef)):
+        for node in ast.walk(cls):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                names.add(node.name)
+            elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+                names.add(node.id)
+            elif (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.ctx, ast.Store)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in ("self", "cls")
+            ):
+                names.add(node.attr)
+    return {name for name in names if _is_private(name)}
+
+
+def private_reads(source: str, own_classes_allowed: bool) -> list[tuple[int, str]]:
+    """(line, expression) of the ``obj._name`` reads in ``source`` of an object other than
+    ``self``, ``cls`` or ``super()``; with ``own_classes_allowed``, reads of a private name
+    that a class of the same module defines (another instance of the module's own class) are
+    not counted. A module's own module-level private names are plain names, never counted."""
+    tree = ast.parse(source)
+    own = _own_private_names(tree) if own_classes_allowed else set()
+    found = []
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Attribute) and _is_private(node.attr)):
+            continue
+        owner = node.value
+        if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):
+            continue
+        if (
+            isinstance(owner, ast.Call)
+            and isinstance(owner.func, ast.Name)
+            and owner.func.id == "super"
+        ):
+            continue
+        if node.attr not in own:
+            found.append((node.lineno, ast.unparse(node)))
+    return sorted(found)
+
+
+def _reads_in(package: str, own_classes_allowed: bool) -> list[tuple[str, int, str]]:
+    return [
+        (path.relative_to(ROOT).as_posix(), line, expression)
+        for path in sorted((ROOT / package).rglob("*.py"))
+        for line, expression in private_reads(path.read_text(encoding="utf-8"), own_classes_allowed)
+    ]
+
+
+#: Reads still to go, each with the reason it is left: ExpertPolicy keeps its episode in a
+#: private dict until its state machine (issue 17) gives it a public episode state.
+KNOWN_PRIVATE_READS = frozenset({("benchmarks/landing.py", "policy._memory")})
+
+
+@pytest.mark.parametrize("package", PACKAGES[1:])
+def test_no_module_outside_palm_roll_env_reads_a_private_attribute_of_another_object(
+    package: str,
+) -> None:
+    found = [
+        f"{path}:{line}: {expression}"
+        for path, line, expression in _reads_in(package, own_classes_allowed=False)
+        if (path, expression) not in KNOWN_PRIVATE_READS
+    ]
+    assert not found, "\n".join(found)
+
+
+def test_palm_roll_env_modules_read_no_private_attribute_of_another_modules_classes() -> None:
+    found = [f"{p}:{n}: {e}" for p, n, e in _reads_in("palm_roll_env", own_classes_allowed=True)]
+    assert not found, "\n".join(found)
+
+
+def test_the_private_read_check_tells_another_objects_privates_from_its_own() -> None:
+    source = (
+        "class A:\n"
+        "    def __init__(self):\n"
+        "        self._mine = 1\n"
+        "    def same(self, other):\n"
+        "        return other._mine, self._mine, super()._base, type(self).__name__\n"
+        "def f(sim):\n"
+        "    return sim._object_com, _module_level\n"
+    )
+    assert private_reads(source, own_classes_allowed=True) == [(7, "sim._object_com")]
+    assert private_reads(source, own_classes_allowed=False) == [
+        (5, "other._mine"),
+        (7, "sim._object_com"),
+    ]

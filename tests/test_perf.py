@@ -294,7 +294,7 @@ def test_the_contact_summary_is_the_height_rule_on_every_hand_contact() -> None:
             bool(np.any(one & sim._is_floor_geom[other])),
             bool(np.any(hand & (height > PALM_SURFACE_TOLERANCE))),
         )
-        assert sim._contact_summary() == expected, f"step {step}"
+        assert sim.contact_summary() == expected, f"step {step}"
         palm = hand & (other == sim.palm_geom)
         assert np.all(height[palm] <= 1e-3)
         held += expected[3]
@@ -334,23 +334,6 @@ def test_the_infos_true_velocity_and_quaternion_are_mujocos() -> None:
         np.testing.assert_allclose(rot, sim.object_pose()[1], rtol=0, atol=1e-12)
     assert np.abs(info["object_velocity"]).max() > 1e-3  # the check saw a moving object
     env.close()
-
-
-def test_the_pose_memo_hands_out_copies_of_the_fit_it_would_compute() -> None:
-    rng = np.random.default_rng(2)
-    p = rng.normal(size=(4, 3)) * 0.03
-    q = p @ Rotation.random(random_state=3).as_matrix().T + 0.2
-    fresh = PoseEstimator._rotation(PoseEstimator(p)._p_rows, q)  # not coplanar: the SVD
-    assert fresh is not None
-    first = PoseEstimator(p).rotation(q)
-    again = PoseEstimator(p.copy()).rotation(q.copy())  # the memo: another estimator, same points
-    assert first.tobytes() == again.tobytes() == fresh.tobytes()
-    first[:] = 0.0  # the caller's array, not the memo's
-    assert PoseEstimator(p).pose(q)[1].tobytes() == fresh.tobytes()
-    other = q + 1e-3
-    np.testing.assert_allclose(
-        PoseEstimator(p).rotation(other), _scipy_pose(p, other)[1], rtol=0, atol=1e-13
-    )
 
 
 def test_a_single_observation_gets_the_batch_paths_actions() -> None:

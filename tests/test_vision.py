@@ -179,58 +179,6 @@ def test_the_sensor_tracks_the_spread_corners() -> None:
     np.testing.assert_array_equal(sensor.model_points, CUBE_CORNERS[sensor.indices])
 
 
-@pytest.mark.parametrize("k", [3, 4])
-def test_the_column_the_env_fits_and_the_rotation_a_controller_gets_are_the_full_fits(
-    k: int,
-) -> None:
-    # The env fits only the rotation's second column of a vision block and leaves the frame in
-    # the memo; a controller fitting the same block gets the whole rotation composed from it.
-    # Both must be the very numbers of a full fit of those points.
-    from palm_roll_env import vision
-    from palm_roll_env.vision import PoseEstimator
-
-    rng = np.random.default_rng(k)
-    model = CUBE_CORNERS[spread_corners(CUBE_CORNERS, k)]
-    env_fit, controller_fit = PoseEstimator(model), PoseEstimator(model)
-    for _ in range(50):
-        pos, rot = random_pose(rng)
-        flat = (model @ rot.T + pos + rng.normal(0.0, 1e-3, size=model.shape)).ravel()
-        vision._last_fit = None
-        full = PoseEstimator(model)._rotation_of_flat(flat)
-        vision._last_fit = None
-        column = env_fit._second_column_of_flat(flat)
-        assert column == (full[1], full[4], full[7])
-        assert controller_fit.rotation_floats(flat.reshape(model.shape)) == full
-        assert env_fit._second_column_of_flat(flat) == column
-
-
-def test_the_three_corner_fast_paths_give_the_numbers_of_the_general_loops() -> None:
-    # The default sensor's three corners take written-out sums; they must be the loops' sums.
-    from palm_roll_env.vision import PoseEstimator
-
-    rng = np.random.default_rng(3)
-    sensor = VisionSensor(CUBE_CORNERS, 3, 0.0)
-    estimator = PoseEstimator(sensor.model_points)
-    for _ in range(200):
-        pos, rot = random_pose(rng)
-        r = rot.ravel().tolist()
-        values = sensor._measure_flat(r, pos.tolist(), None).tolist()
-        loop: list[float] = []
-        for px, py, pz in sensor.model_points.tolist():
-            loop += [
-                r[0] * px + r[1] * py + r[2] * pz + pos[0],
-                r[3] * px + r[4] * py + r[5] * pz + pos[1],
-                r[6] * px + r[7] * py + r[8] * pz + pos[2],
-            ]
-        assert values == loop
-        noisy = (np.array(values) + rng.normal(0.0, 1e-3, size=9)).tolist()
-        x = y = z = 0.0
-        for i in range(0, 9, 3):
-            x, y, z = x + noisy[i], y + noisy[i + 1], z + noisy[i + 2]
-        mean = (x / 3, y / 3, z / 3)  # given a mean, the fit takes its general loop
-        assert estimator._planar_frame(noisy, None) == estimator._planar_frame(noisy, mean)
-
-
 @pytest.mark.parametrize("noise", [0.0, 0.002])
 @pytest.mark.parametrize("vertices", [3, 5])
 def test_the_achieved_goal_is_the_roll_angle_of_the_vision_blocks_fit(

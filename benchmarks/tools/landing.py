@@ -69,7 +69,7 @@ class Landing:
 def _true_com_hand(env: gym.Env[Any, Any]) -> np.ndarray:
     sim = env.unwrapped.sim
     palm_pos, palm_rot = sim.palm_pose()
-    com = np.asarray(sim._object_com, dtype=float)
+    com = np.asarray(sim.object_com, dtype=float)
     return np.asarray(palm_rot).T @ (com - np.asarray(palm_pos))
 
 
