@@ -8,9 +8,6 @@ palm has its x axis along the hand's x and is turned about x by the angle of
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
-
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
@@ -19,7 +16,6 @@ from palm_roll_env.prism import PrismSpec
 
 __all__ = [
     "fingertip_side_reach",
-    "matrix_to_quaternion",
     "object_pose_on_palm",
     "pose_to_qpos",
     "rotation_about_x",
@@ -31,29 +27,6 @@ def rotation_about_x(angle: float) -> NDArray[np.float64]:
     """The 3x3 rotation by ``angle`` (rad) about +x (from +y toward +z)."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def matrix_to_quaternion(mat: Sequence[float]) -> tuple[float, float, float, float]:
-    """The quaternion (w, x, y, z) of a rotation given by its 9 entries, row by row.
-
-    MuJoCo's ``mju_mat2Quat`` in Python floats: the same branches and the same operations in
-    the same order, hence the same numbers. The step path reads the palm's orientation as
-    floats anyway, and a call into the bindings (with its array arguments) misses more of the
-    CPU's caches after ``mj_step`` than these few operations do. (``vision.matrix_to_quat``
-    is SciPy's algorithm instead, (x, y, z, w), for the pose fit that reproduces SciPy's.)
-    """
-    m0, m1, m2, m3, m4, m5, m6, m7, m8 = mat
-    if m0 + m4 + m8 > 0:  # w largest
-        w = 0.5 * math.sqrt(1 + m0 + m4 + m8)
-        return w, 0.25 * (m7 - m5) / w, 0.25 * (m2 - m6) / w, 0.25 * (m3 - m1) / w
-    if m0 > m4 and m0 > m8:  # x largest
-        x = 0.5 * math.sqrt(1 + m0 - m4 - m8)
-        return 0.25 * (m7 - m5) / x, x, 0.25 * (m1 + m3) / x, 0.25 * (m2 + m6) / x
-    if m4 > m8:  # y largest
-        y = 0.5 * math.sqrt(1 - m0 + m4 - m8)
-        return 0.25 * (m2 - m6) / y, 0.25 * (m1 + m3) / y, y, 0.25 * (m5 + m7) / y
-    z = 0.5 * math.sqrt(1 - m0 - m4 + m8)  # z largest
-    return 0.25 * (m3 - m1) / z, 0.25 * (m2 + m6) / z, 0.25 * (m5 + m7) / z, z
 
 
 def object_pose_on_palm(

@@ -10,11 +10,8 @@ state and in what counts as a failure; they fill in the hooks :meth:`RollEnv._re
 
 from __future__ import annotations
 
-import functools
 import math
-import operator
-import struct
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from enum import Enum
 from typing import Any, ClassVar, NoReturn
 
@@ -445,23 +442,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._hand_qpos = as_index(sim.hand_qpos)
         self._hand_qvel = as_index(sim.hand_qvel)
         self._arm_qpos = as_index(sim.arm_qpos)
-        # The action's entries in the order of MuJoCo's ctrl (the arm's actuators come last
-        # there), and where in ctrl they go: all of it, as a slice, for the scene's model.
-        order = np.argsort(sim.actuator_ids, kind="stable")
-        self._ctrl_order = order
-        slots = order.tolist()
-        self._to_ctrl_order = (
-            operator.itemgetter(*slots) if len(slots) > 1 else lambda v: (v[slots[0]],)
-        )
-        self._ctrl_slots = as_index(np.asarray(sim.actuator_ids)[order])
-        self._half_ctrl_order = self._ctrl_half[order].tolist()
-        self._mid_ctrl_order = self._ctrl_mid[order].tolist()
-        #: write_ctrl(*values): the values, in ctrl order, into their slots of MuJoCo's ctrl.
-        self._write_ctrl = self._ctrl_writer(self._ctrl_slots)
-        self._tilt_slot = int(np.flatnonzero(order == _TILT)[0])
-        #: The hold controls in ctrl order, and the _hold_ctrl array they were read from.
-        self._hold_in_ctrl_order: NDArray[np.float64] | None = None
-        self._hold_of: NDArray[np.float64] | None = None
+        #: Where the env's actuators (ARM_ACTUATORS, then HAND_ACTUATORS) sit in MuJoCo's ctrl.
+        self._actuators = as_index(sim.actuator_ids)
         self._tilt_id = int(sim.actuator_ids[_TILT])
         self._slide_x_id = int(sim.actuator_ids[_SLIDE_X])
         self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
@@ -826,7 +808,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if a.shape != (1,):
             raise ValueError(f"action has shape {a.shape}; this environment takes (1,)")
         x = float(a[0])
-        if x != x:
+        if math.isnan(x):
             raise ValueError("action is NaN; give a number in [-1, 1]")
         x = min(max(x, -1.0), 1.0)
         lo, hi = CYCLE_TILT_RANGE
@@ -925,45 +907,31 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return self._cycle_obs(obs, previous_vision), reward, terminated, truncated, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
-        """Write the controls of action ``a`` (clipped to [-1, 1]); ``a`` is kept.
-
-        A NaN or infinite entry raises ValueError naming the entries (nothing is written).
-
-        The action's entries are read as Python floats (a float32 entry widens exactly), clipped
-        and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
-        rounds them, in the order of MuJoCo's ctrl, which then takes them in one write.
-        """
+        """Write the controls of action ``a`` (clipped to [-1, 1], mapped linearly onto the
+        control ranges); ``a`` is kept. A NaN or infinite entry raises ValueError naming the
+        entries (nothing is written)."""
         tilt_step = self._tilt_step
         if self._full:
-            values = self._to_ctrl_order(a.tolist())
-            if not math.isfinite(sum(values)):  # a NaN or infinite entry makes the sum so
+            if not math.isfinite(sum(a.tolist())):  # a NaN or infinite entry makes it so
                 _refuse_non_finite(a)
-            if min(values) < -1.0 or max(values) > 1.0:
-                values = [1.0 if x > 1.0 else max(x, -1.0) for x in values]
-            # x * half + mid, entry by entry in C (map), not in bytecode.
-            scaled = map(operator.mul, values, self._half_ctrl_order)
-            ctrl = list(map(operator.add, scaled, self._mid_ctrl_order))
-            slot = self._tilt_slot
-            change = ctrl[slot] - self._tilt_target
+            ctrl = a.clip(-1.0, 1.0) * self._ctrl_half + self._ctrl_mid
+            change = float(ctrl[_TILT]) - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
-            ctrl[slot] = self._tilt_target
-            self._write_ctrl(*ctrl)
+            ctrl[_TILT] = self._tilt_target
+            self._ctrl[self._actuators] = ctrl
             return
         # "tilt": every other actuator holds the episode's starting pose.
         x = float(a[0])
         if not math.isfinite(x):
             _refuse_non_finite(a)
-        x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+        x = min(max(x, -1.0), 1.0)
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
         change = self._tilt_mid + x * self._tilt_half - self._tilt_target
         self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
         hold = self._hold_ctrl
-        if hold is not self._hold_of:  # a new episode's hold pose: in ctrl order, once
-            self._hold_in_ctrl_order = hold[self._ctrl_order]
-            self._hold_of = hold
         ctrl = self._ctrl
-        ctrl[self._ctrl_slots] = self._hold_in_ctrl_order
+        ctrl[self._actuators] = hold
         ctrl[self._tilt_id] = self._tilt_target
         if self.tilt_axis:
             # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
@@ -972,23 +940,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             axis, tilt = self.tilt_axis, self._tilt_target
             ctrl[self._slide_x_id] = hold[_SLIDE_X] + axis * (1.0 - math.cos(tilt))
             ctrl[self._slide_z_id] = hold[_SLIDE_Z] + axis * math.sin(tilt)
-
-    def _ctrl_writer(self, slots: slice | NDArray[np.intp]) -> Callable[..., None]:
-        """A function that writes its arguments (floats) into ``ctrl[slots]``.
-
-        For a slice (the scene's model: the actuators fill ctrl), it packs them as doubles
-        straight into MuJoCo's ctrl, exactly the numbers NumPy would store, in one C call
-        instead of NumPy's conversion of a list of floats.
-        """
-        ctrl = self._ctrl
-        if isinstance(slots, slice) and ctrl.flags.c_contiguous:
-            pack = struct.Struct(f"@{slots.stop - slots.start}d").pack_into
-            return functools.partial(pack, ctrl, slots.start * ctrl.itemsize)
-
-        def write(*values: float) -> None:
-            ctrl[slots] = values
-
-        return write
 
     # --- hooks for the tasks ---------------------------------------------------------------
     def _reset_task(self, variation: Variation) -> None:
@@ -1298,15 +1249,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         checked is the last step's integration, whose qpos is finite when qvel is (the qpos
         it started from was checked), so testing qvel is enough.
         """
-        numbers = self._warning_number.tolist()  # _divergence_count, inline
-        i, j, k = _DIVERGENCE_INDEX
-        count = numbers[i] + numbers[j] + numbers[k]
+        count = self._divergence_count()
         diverged = count > self._warnings_seen
         self._warnings_seen = count
-        # The sum of the floats is not finite when some entry is NaN or infinite (or when they
-        # are so large that it overflows, far beyond MuJoCo's own limit, mjMAXVAL = 1e10). A
-        # Python sum, not NumPy's dot: the BLAS call's code is cold after mj_step and cost
-        # about 2 us more per env step.
+        # The sum is not finite when some entry is NaN or infinite (or when they are so large
+        # that it overflows, far beyond MuJoCo's own limit, mjMAXVAL = 1e10).
         return diverged or not math.isfinite(sum(self._qvel.tolist()))
 
     # --- rendering -------------------------------------------------------------------------
