@@ -160,11 +160,9 @@ PALM_LENGTH: Final[float] = 0.099
 PALM_WIDTH: Final[float] = 0.084
 PALM_THICKNESS: Final[float] = 0.022
 #: Gap (m) the default start spot of PalmRoll-v0 leaves between the object's wrist-side edge
-#: and the palm's wrist edge (hand z = -PALM_LENGTH / 2): the seeded 2 mm shift of the spot
-#: plus the 0.4 mm its 0.02 rad turn moves a 4 cm cube's corners, so the object never starts
-#: over the edge, and has the most room to roll (a three-face cube roll covers 12 cm; each mm
-#: counts: with 3 mm the 0.1 kg cube rolled three faces ran off the fingertips in 2 of 20
-#: seeds, with 2.5 mm in 1 of 60).
+#: and the palm's wrist edge (hand z = -PALM_LENGTH / 2): the seeded shift of the spot and the
+#: turn of the object stay clear of the edge, with the most room left to roll (why 2.5 mm:
+#: docs/notes/env_tuning.md).
 START_EDGE_GAP: Final[float] = 0.0025
 #: Length (m) of the straight fingers' support beyond the knuckles (hand z = PALM_LENGTH / 2):
 #: proximal 45 + middle 25 + distal 18 mm of assets/shadow_hand.xml, to the end of the distal

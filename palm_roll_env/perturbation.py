@@ -38,6 +38,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from palm_roll_env.validation import finite_number
+
 __all__ = [
     "DEFAULT_DURATION",
     "DEFAULT_FORCE",
@@ -53,18 +55,6 @@ DEFAULT_FORCE = 2.0
 DEFAULT_MEAN_INTERVAL = 0.5
 #: Default pulse length (env steps; 50 ms at the default frame_skip of 10).
 DEFAULT_DURATION = 5
-
-
-def _number(name: str, value: Any, allowed: str) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"perturbation {name}={value!r} is not allowed; give {allowed}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"perturbation {name}={value!r} is not a number; give {allowed}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"perturbation {name}={value!r} is not allowed; give {allowed}")
-    return number
 
 
 @dataclass(frozen=True)
@@ -87,7 +77,7 @@ class Perturbation:
     duration: int = DEFAULT_DURATION
 
     def __post_init__(self) -> None:
-        force = _number("force", self.force, "a finite force > 0 (N)")
+        force = finite_number("perturbation force", self.force, allowed="a finite force > 0 (N)")
         if force <= 0.0:
             raise ValueError(
                 f"perturbation force={self.force!r} is not allowed; give a finite force > 0 (N)"
@@ -99,7 +89,11 @@ class Perturbation:
                 f"mean_interval={self.mean_interval!r} were both given; give one of them"
             )
         if self.probability is not None:
-            p = _number("probability", self.probability, "a chance per env step in (0, 1]")
+            p = finite_number(
+                "perturbation probability",
+                self.probability,
+                allowed="a chance per env step in (0, 1]",
+            )
             if not 0.0 < p <= 1.0:
                 raise ValueError(
                     f"perturbation probability={self.probability!r} is not allowed; "
@@ -107,7 +101,9 @@ class Perturbation:
                 )
             object.__setattr__(self, "probability", p)
         if self.mean_interval is not None:
-            t = _number("mean_interval", self.mean_interval, "a finite time > 0 (s)")
+            t = finite_number(
+                "perturbation mean_interval", self.mean_interval, allowed="a finite time > 0 (s)"
+            )
             if t <= 0.0:
                 raise ValueError(
                     f"perturbation mean_interval={self.mean_interval!r} is not allowed; "
@@ -158,7 +154,7 @@ class PerturbationProcess:
     def __init__(self, perturbation: Perturbation, dt: float) -> None:
         if not isinstance(perturbation, Perturbation):
             raise ValueError(f"perturbation={perturbation!r} is not a Perturbation")
-        step = _number("dt", dt, "a finite env step > 0 (s)")
+        step = finite_number("perturbation dt", dt, allowed="a finite env step > 0 (s)")
         if step <= 0.0:
             raise ValueError(f"perturbation dt={dt!r} is not allowed; give an env step > 0 (s)")
         self.perturbation = perturbation

@@ -29,6 +29,7 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from palm_roll_env.constants import DEFAULT_FRICTION
+from palm_roll_env.validation import finite_number
 
 __all__ = ["CycleGeometry", "Face", "PrismSpec"]
 
@@ -204,17 +205,6 @@ def _hertel_mehlhorn(points: FloatArray, triangles: list[list[int]], tol: float)
     return pieces
 
 
-def _as_float(value: Any, field: str, allowed: str) -> float:
-    """Convert a scalar field to float, or raise ValueError naming it."""
-    try:
-        result = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}={value!r} is not a number; give {allowed}") from None
-    if not math.isfinite(result):
-        raise ValueError(f"{field}={value!r} is not finite; give {allowed}")
-    return result
-
-
 @dataclasses.dataclass(frozen=True)
 class PrismSpec:
     """A right prism: a simple polygonal cross-section in the object y-z plane extruded along x.
@@ -250,14 +240,18 @@ class PrismSpec:
     def __post_init__(self) -> None:
         object.__setattr__(self, "vertices", self._checked_vertices(self.vertices))
         object.__setattr__(
-            self, "length", _as_float(self.length, "length", "a positive length in metres")
+            self,
+            "length",
+            finite_number("length", self.length, allowed="a positive length in metres"),
         )
         if not MIN_SIZE <= self.length <= MAX_SIZE:
             raise ValueError(
                 f"length={self.length!r} is not allowed; give a length in [{MIN_SIZE}, "
                 f"{MAX_SIZE}] m (a hand-sized object)"
             )
-        object.__setattr__(self, "mass", _as_float(self.mass, "mass", "a positive mass in kg"))
+        object.__setattr__(
+            self, "mass", finite_number("mass", self.mass, allowed="a positive mass in kg")
+        )
         if not MIN_MASS <= self.mass <= MAX_MASS:
             raise ValueError(
                 f"mass={self.mass!r} is not allowed; give a mass in [{MIN_MASS}, {MAX_MASS}] kg"
@@ -265,7 +259,7 @@ class PrismSpec:
         object.__setattr__(
             self,
             "friction",
-            _as_float(self.friction, "friction", "a positive friction coefficient"),
+            finite_number("friction", self.friction, allowed="a positive friction coefficient"),
         )
         if not 0.0 < self.friction <= MAX_FRICTION:
             raise ValueError(
@@ -715,7 +709,9 @@ class PrismSpec:
             ValueError: ``piece`` is not (k, 2) finite with k >= 3; ``|end_tilt| >= 0.5`` rad;
                 or the tilt would fold the +x end past the -x end.
         """
-        tilt = _as_float(end_tilt, "end_tilt", f"an angle in (-{MAX_END_TILT}, {MAX_END_TILT}) rad")
+        tilt = finite_number(
+            "end_tilt", end_tilt, allowed=f"an angle in (-{MAX_END_TILT}, {MAX_END_TILT}) rad"
+        )
         if abs(tilt) >= MAX_END_TILT:
             raise ValueError(
                 f"end_tilt={tilt!r} is too large; allowed |end_tilt| < {MAX_END_TILT} rad"

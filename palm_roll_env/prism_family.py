@@ -39,6 +39,7 @@ import numpy as np
 from palm_roll_env.catalogue import get_prism
 from palm_roll_env.constants import DEFAULT_FRICTION
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.validation import integer
 
 __all__ = [
     "FAMILY_NAME_PATTERN",
@@ -233,12 +234,6 @@ def family_name(seed: int, index: int, convex: bool | None = None) -> str:
     return f"family{kind}:{int(seed)}:{int(index)}"
 
 
-def _checked_count(name: str, value: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ValueError(f"{name}={value!r} is not allowed; give an integer >= 0")
-    return int(value)
-
-
 def _member(seed: int, index: int, family: PrismFamily | None, convex: bool | None) -> PrismSpec:
     custom = family is not None and family != PrismFamily()
     name = family_name(seed, index, convex)
@@ -258,8 +253,8 @@ def prism_family(
     With the default family the prisms are named by :func:`family_name`, which
     :func:`prism_by_name` resolves; with another family ``custom-family...`` (not resolvable).
     """
-    seed = _checked_count("seed", seed)
-    n = _checked_count("n", n)
+    seed = integer("seed", seed, minimum=0)
+    n = integer("n", n, minimum=0)
     return [_member(seed, i, family, convex) for i in range(n)]
 
 

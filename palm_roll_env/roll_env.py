@@ -40,6 +40,7 @@ from palm_roll_env.roll_plan import (
 )
 from palm_roll_env.scene import ShapeVariation
 from palm_roll_env.sim import HandSim, as_index
+from palm_roll_env.validation import finite_number, integer
 from palm_roll_env.vision import PoseEstimator, VisionSensor
 
 __all__ = [
@@ -53,7 +54,10 @@ __all__ = [
     "CycleEnd",
     "RewardType",
     "RollEnv",
+    "goal_distance",
     "prior_prism",
+    "reward_of_terms",
+    "reward_terms_of",
     "simulated_object",
 ]
 
@@ -66,14 +70,9 @@ AT_REST_TIME = 0.2
 #: The observed goal is reached when the estimated roll angle is within this (rad) of the
 #: target face's.
 GOAL_TOLERANCE = 0.35
-#: Reward weights: distance term per step, success bonus, penalty for losing the object. The
-#: bonus is paid only while the object is at rest (info["at_rest"]) near the goal: a bonus for
-#: merely being near it, paid every step while success ends the episode, taught a PPO baseline
-#: to keep the cube moving near its target face and never finish.
-# Losing the object must cost more than the distance term of a whole episode, or a learner
-# prefers dropping it to lying still: 0.002 per step is at most 1 over PalmRoll's 500 steps
-# and 4 over GraspRoll's 2000, against the drop's 10. (At 1.0 the first PPO and SAC
-# baselines learned to tip the cube off the palm at once.)
+#: Reward weights: distance term per step, success bonus (paid only while the object is at
+#: rest near the goal), penalty for losing the object (more than the distance term of a whole
+#: episode). Why these: docs/notes/env_tuning.md.
 DISTANCE_WEIGHT = 0.002
 SUCCESS_BONUS = 10.0
 DROP_PENALTY = 10.0
@@ -134,36 +133,62 @@ _SLIDE_X = ARM_JOINTS.index("mount_x")
 _SLIDE_Z = ARM_JOINTS.index("mount_z")
 
 
-def _one_goal_reward_terms(
-    achieved: Sequence[float], desired: Sequence[float], at_rest: bool, dropped: bool
-) -> dict[str, float]:
-    """:meth:`RollEnv.reward_terms` of one goal pair, in floats: the array formulas'
-    operations in their order, hence their numbers (``math.atan2``, which the step uses too)."""
+def goal_distance(achieved: Any, desired: Any) -> Any:
+    """The angle (rad, in [0, pi]) between achieved and desired goals (cos, sin) of the roll
+    angle: floats for one pair given as two float pairs (``math.atan2``, as the step computes
+    it), arrays for arrays of goals (shape (..., 2))."""
+    if isinstance(achieved, np.ndarray) or isinstance(desired, np.ndarray):
+        cos = np.sum(achieved * desired, axis=-1)
+        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
+        return np.abs(np.arctan2(sin, cos))
     (a0, a1), (d0, d1) = achieved, desired
-    distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
-    return {
-        "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-        "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) and at_rest and not dropped),
+    return abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
+
+
+def reward_terms_of(
+    distance: Any,
+    at_rest: Any,
+    dropped: Any,
+    reward_type: RewardType = RewardType.DEFAULT,
+    gamma: float = 0.99,
+    previous_distance: Any = None,
+) -> dict[str, Any]:
+    """The reward's terms (PalmRollEnv's Rewards) from the goal angle ``distance``
+    (:func:`goal_distance`), for one transition (floats and bools) or a batch (arrays).
+
+    ``"default"``: the distance term, the success bonus (near the goal and at rest, not
+    dropped) and the drop penalty; ``"sparse"``: the bonus and the penalty; ``"dense"``: those
+    two and the shaping ``gamma Phi(distance) - Phi(previous_distance)`` of the potential
+    ``Phi = -SHAPING_WEIGHT * distance / pi``. The reward is the sum of the terms
+    (:func:`reward_of_terms`).
+    """
+    kept = ~dropped if isinstance(dropped, np.ndarray) else not dropped
+    near = distance < GOAL_TOLERANCE
+    terms = {
+        "reward_distance": (
+            -DISTANCE_WEIGHT * distance / math.pi
+            if reward_type is RewardType.DEFAULT
+            else distance * 0.0
+        ),
+        "reward_success": SUCCESS_BONUS * (near & at_rest & kept),
         "reward_drop": -DROP_PENALTY * dropped,
     }
+    if reward_type is RewardType.DENSE:
+        if previous_distance is None:
+            raise ValueError(
+                "the dense reward needs info['previous_achieved_goal'] (the step's info carries it)"
+            )
+        scale = -SHAPING_WEIGHT / math.pi
+        terms["reward_shaping"] = gamma * scale * distance - scale * previous_distance
+    return terms
 
 
-def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}={value!r} is not allowed; give an integer >= {minimum}")
-    return int(value)
-
-
-def _finite(name: str, value: Any, minimum: float = 0.0, strict: bool = False) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is not a number") from None
-    ok = math.isfinite(number) and (number > minimum if strict else number >= minimum)
-    if not ok:
-        bound = f"> {minimum}" if strict else f">= {minimum}"
-        raise ValueError(f"{name}={value!r} is not allowed; give a finite number {bound}")
-    return number
+def reward_of_terms(terms: Mapping[str, Any]) -> Any:
+    """The reward: the sum of its terms (:func:`reward_terms_of`)."""
+    total = terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
+    if "reward_shaping" in terms:
+        total = total + terms["reward_shaping"]
+    return total
 
 
 def simulated_object(
@@ -183,9 +208,9 @@ def simulated_object(
     base = RollEnv._resolve_prism(prism)
     changes: dict[str, Any] = {}
     if mass is not None:
-        changes["mass"] = _finite("mass", mass, strict=True)
+        changes["mass"] = finite_number("mass", mass, 0.0, strict=True)
     if friction is not None:
-        changes["friction"] = _finite("friction", friction, strict=True)
+        changes["friction"] = finite_number("friction", friction, 0.0, strict=True)
     if com_offset is not None:
         try:
             changes["com_offset"] = tuple(float(v) for v in com_offset)
@@ -309,14 +334,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 f"reward_type={reward_type!r} is not allowed; choose one of "
                 f"{[t.value for t in RewardType]}"
             ) from None
-        self.reward_gamma = _finite("reward_gamma", reward_gamma)
+        self.reward_gamma = finite_number("reward_gamma", reward_gamma, 0.0)
         if self.reward_gamma > 1.0:
             raise ValueError(f"reward_gamma={reward_gamma!r} is not allowed; give one in [0, 1]")
-        self.cycle_max_steps = _positive_int("cycle_max_steps", cycle_max_steps)
-        self.cycle_step_limit = _positive_int("cycle_step_limit", cycle_step_limit)
-        self.frame_skip = _positive_int("frame_skip", frame_skip)
-        self._vision_noise_std = _finite("vision_noise_std", vision_noise_std)
-        self.vision_vertices = _positive_int("vision_vertices", vision_vertices, minimum=3)
+        self.cycle_max_steps = integer("cycle_max_steps", cycle_max_steps)
+        self.cycle_step_limit = integer("cycle_step_limit", cycle_step_limit)
+        self.frame_skip = integer("frame_skip", frame_skip)
+        self._vision_noise_std = finite_number("vision_noise_std", vision_noise_std, 0.0)
+        self.vision_vertices = integer("vision_vertices", vision_vertices, minimum=3)
         self.randomization = Randomization.from_any(randomize)
         if action_mode not in self.action_modes:
             raise ValueError(
@@ -347,15 +372,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         #: The plan of the roll (palm_roll_env.roll_plan); None where the task decides the
         #: face the roll starts from during the episode (GraspRoll-v0's grasp).
         self.roll_plan: RollPlan | None = self._plan_roll(self.initial_face, self.target_face)
-        self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
-        self.tilt_axis = _finite("tilt_axis", tilt_axis, minimum=-0.1)
+        self.max_tilt_rate = finite_number("max_tilt_rate", max_tilt_rate, 0.0, strict=True)
+        self.tilt_axis = finite_number("tilt_axis", tilt_axis, -0.1)
         if self.tilt_axis > 0.15:
             raise ValueError(
                 f"tilt_axis={tilt_axis!r} is not allowed; give a hand z in [-0.1, 0.15] m"
             )
         self.shape_variation = ShapeVariation(rough_faces=rough_faces, end_tilt=end_tilt)
         self._prior_mass = (
-            None if prior_mass is None else _finite("prior_mass", prior_mass, strict=True)
+            None
+            if prior_mass is None
+            else finite_number("prior_mass", prior_mass, 0.0, strict=True)
         )
         # "human" opens MuJoCo's viewer, which needs a display; without one it is not offered.
         display = has_display()
@@ -366,8 +393,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 + ("" if display else " ('human' needs a display)")
             )
         self.render_mode = render_mode
-        self.width = _positive_int("width", width)
-        self.height = _positive_int("height", height)
+        self.width = integer("width", width)
+        self.height = integer("height", height)
         if camera is not None and camera_name is not None and camera != camera_name:
             raise ValueError(
                 f"camera={camera!r} and camera_name={camera_name!r} differ; camera is another "
@@ -473,14 +500,12 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
         cls = type(self)
-        # The step takes the reward from the info's terms unless a subclass changes the rule.
-        own_rule = (
+        #: No subclass changes the reward rule: the step works the terms out in floats and
+        #: sums them.
+        self._own_reward_rule = (
             cls.compute_reward is RollEnv.compute_reward
             and cls.reward_terms is RollEnv.reward_terms
         )
-        self._plain_reward = own_rule and self.reward_type is RewardType.DEFAULT
-        #: The reward is the sum of the info's terms (no subclass changes the rule).
-        self._terms_reward = own_rule
         self._vision_slice = self.observation_layout.blocks["vision"]
 
     # --- arguments -------------------------------------------------------------------------
@@ -791,9 +816,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             )
         finally:
             sim.end_readout()
-        if self._terms_reward:
-            reward = info["reward_distance"] + info["reward_success"] + info["reward_drop"]
-            reward += info.get("reward_shaping", 0.0)
+        if self._own_reward_rule:
+            reward = float(reward_of_terms(info))
         else:
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
@@ -1009,11 +1033,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sequence of info dicts, as hindsight experience replay calls it. The reward is the sum
         of the terms of :meth:`reward_terms`.
         """
-        terms = self.reward_terms(achieved_goal, desired_goal, info)
-        total = terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
-        if "reward_shaping" in terms:
-            total = total + terms["reward_shaping"]
-        return total
+        return reward_of_terms(self.reward_terms(achieved_goal, desired_goal, info))
 
     def reward_terms(
         self,
@@ -1021,41 +1041,50 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         desired_goal: NDArray[np.float64],
         info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
     ) -> dict[str, Any]:
-        """The reward's terms (see the class docstring); scalars for a single goal."""
+        """The reward's terms (see the class docstring); floats for a single goal.
+
+        Reads ``info["at_rest"]``, ``info["dropped"]`` and, for the "dense" reward,
+        ``info["previous_achieved_goal"]``.
+        """
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
-        kind = self.reward_type
-        if kind is not RewardType.DEFAULT:
-            return self._learner_reward_terms(achieved, desired, info)
+        dense = self.reward_type is RewardType.DENSE
         if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
-            return _one_goal_reward_terms(
-                achieved.tolist(),
-                desired.tolist(),
+            previous = info.get("previous_achieved_goal") if dense else None
+            terms = reward_terms_of(
+                goal_distance(achieved.tolist(), desired.tolist()),
                 bool(info.get("at_rest", False)),
                 bool(info.get("dropped", False)),
+                self.reward_type,
+                self.reward_gamma,
+                None
+                if previous is None
+                else goal_distance(np.asarray(previous).tolist(), desired.tolist()),
             )
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        # One goal pair: math.atan2, as the step computes it (NumPy's vectorised arctan2 may
-        # differ from it in the last bit on some CPUs, and costs a ufunc call per step).
-        single = achieved.ndim == 1
-        distance = (
-            abs(math.atan2(float(sin), float(cos))) if single else np.abs(np.arctan2(sin, cos))
-        )
-        if isinstance(info, Mapping):
-            dropped = np.asarray(bool(info.get("dropped", False)))
-            at_rest = np.asarray(bool(info.get("at_rest", False)))
-        else:
-            dropped = np.array([bool(i.get("dropped", False)) for i in info])
-            at_rest = np.array([bool(i.get("at_rest", False)) for i in info])
-        terms = {
-            "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & at_rest & ~dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if single:
             return {key: float(value) for key, value in terms.items()}
-        return terms
+        infos = [info] if isinstance(info, Mapping) else list(info)
+        at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
+        dropped = np.array([bool(i.get("dropped", False)) for i in infos])
+        previous_distance = None
+        if dense:
+            previous = np.array(
+                [i.get("previous_achieved_goal", (math.nan, math.nan)) for i in infos],
+                dtype=np.float64,
+            )
+            if not np.isnan(previous).any():
+                previous_distance = goal_distance(
+                    previous[0] if isinstance(info, Mapping) else previous, desired
+                )
+        if isinstance(info, Mapping):
+            at_rest, dropped = at_rest[0], dropped[0]
+        return reward_terms_of(
+            goal_distance(achieved, desired),
+            at_rest,
+            dropped,
+            self.reward_type,
+            self.reward_gamma,
+            previous_distance,
+        )
 
     def potential(
         self, achieved_goal: NDArray[np.float64], desired_goal: NDArray[np.float64]
@@ -1064,79 +1093,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         goals: the remaining roll angle of the "dense" reward (single goals or batches)."""
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        phi = -SHAPING_WEIGHT * np.abs(np.arctan2(sin, cos)) / math.pi
+        phi = -SHAPING_WEIGHT * goal_distance(achieved, desired) / math.pi
         return float(phi) if np.ndim(phi) == 0 else phi
-
-    def _learner_reward_terms(
-        self,
-        achieved: NDArray[np.float64],
-        desired: NDArray[np.float64],
-        info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
-    ) -> dict[str, Any]:
-        """The terms of the "sparse" and "dense" rewards (see the class docstring)."""
-        if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
-            return self._one_goal_learner_terms(achieved.tolist(), desired.tolist(), info)
-        infos = [info] if isinstance(info, Mapping) else list(info)
-        dropped = np.array([bool(i.get("dropped", False)) for i in infos])
-        at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        near = np.abs(np.arctan2(sin, cos)) < GOAL_TOLERANCE
-        single = achieved.ndim == 1 and isinstance(info, Mapping)
-        if single:
-            dropped, at_rest = dropped[0], at_rest[0]
-        terms: dict[str, Any] = {
-            "reward_distance": np.zeros_like(cos) if not single else 0.0,
-            "reward_success": SUCCESS_BONUS * (near & at_rest & ~dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if self.reward_type is RewardType.DENSE:
-            previous = np.array(
-                [i.get("previous_achieved_goal", (math.nan, math.nan)) for i in infos],
-                dtype=np.float64,
-            )
-            if single:
-                previous = previous[0]
-            if np.isnan(previous).any():
-                raise ValueError(
-                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
-                    "carries it)"
-                )
-            terms["reward_shaping"] = self.reward_gamma * self.potential(
-                achieved, desired
-            ) - self.potential(previous, desired)
-        if single:
-            return {key: float(value) for key, value in terms.items()}
-        return terms
-
-    def _one_goal_learner_terms(
-        self, achieved: list[float], desired: list[float], info: Mapping[str, Any]
-    ) -> dict[str, float]:
-        """:meth:`_learner_reward_terms` of one goal pair, in floats (the step's path)."""
-        (a0, a1), (d0, d1) = achieved, desired
-        distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
-        dropped = bool(info.get("dropped", False))
-        near = distance < GOAL_TOLERANCE
-        terms = {
-            "reward_distance": 0.0,
-            "reward_success": SUCCESS_BONUS
-            * (near and bool(info.get("at_rest", False)) and not dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if self.reward_type is RewardType.DENSE:
-            previous = info.get("previous_achieved_goal")
-            if previous is None:
-                raise ValueError(
-                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
-                    "carries it)"
-                )
-            p0, p1 = (float(v) for v in previous)
-            before = abs(math.atan2(p0 * d1 - p1 * d0, p0 * d0 + p1 * d1))
-            scale = -SHAPING_WEIGHT / math.pi
-            terms["reward_shaping"] = self.reward_gamma * scale * distance - scale * before
-        return {key: float(value) for key, value in terms.items()}
 
     # --- info: the true state, for evaluation ----------------------------------------------
     def _get_info(
@@ -1192,17 +1150,27 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "time": self._data.time,
             "perturbation_force": self._perturbation_force.copy(),
         }
-        if self._plain_reward:
-            # The reward terms from the floats the step already has (what reward_terms, and so
-            # compute_reward, gives for this goal pair).
+        if self.reward_type is RewardType.DENSE:
+            # The achieved goal of the step before (of this one at reset: no progress).
+            info["previous_achieved_goal"] = (
+                obs["achieved_goal"].copy() if previous is None else previous.copy()
+            )
+        if self._own_reward_rule:
+            # The terms from the floats the step already has (what reward_terms gives).
             achieved = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
-            info.update(_one_goal_reward_terms(achieved, self._desired, at_rest, dropped))
-        else:
+            before = None
             if self.reward_type is RewardType.DENSE:
-                # The achieved goal of the step before (of this one at reset: no progress).
-                info["previous_achieved_goal"] = (
-                    obs["achieved_goal"].copy() if previous is None else previous.copy()
-                )
+                before = goal_distance(info["previous_achieved_goal"].tolist(), self._desired)
+            terms = reward_terms_of(
+                goal_distance(achieved, self._desired),
+                at_rest,
+                dropped,
+                self.reward_type,
+                self.reward_gamma,
+                before,
+            )
+            info.update({key: float(value) for key, value in terms.items()})
+        else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
 
