@@ -1169,7 +1169,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self.reward_gamma,
                 before,
             )
-            info.update({key: float(value) for key, value in terms.items()})
+            info.update(terms)  # floats, from floats
         else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
