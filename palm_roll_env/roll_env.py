@@ -1050,16 +1050,18 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         desired = np.asarray(desired_goal, dtype=np.float64)
         dense = self.reward_type is RewardType.DENSE
         if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
+            goal = desired.tolist()
             previous = info.get("previous_achieved_goal") if dense else None
+            before = (
+                None if previous is None else goal_distance(np.asarray(previous).tolist(), goal)
+            )
             terms = reward_terms_of(
-                goal_distance(achieved.tolist(), desired.tolist()),
+                goal_distance(achieved.tolist(), goal),
                 bool(info.get("at_rest", False)),
                 bool(info.get("dropped", False)),
                 self.reward_type,
                 self.reward_gamma,
-                None
-                if previous is None
-                else goal_distance(np.asarray(previous).tolist(), desired.tolist()),
+                before,
             )
             return {key: float(value) for key, value in terms.items()}
         infos = [info] if isinstance(info, Mapping) else list(info)
@@ -1193,7 +1195,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
             self._object_mass = prism.mass
         if rot is None:
-            rot = self.sim.frames().object_rot
+            rot = self.sim.frames()[2]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         b0 = r00 * w0 + r10 * w1 + r20 * w2
         b1 = r01 * w0 + r11 * w1 + r21 * w2

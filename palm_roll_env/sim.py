@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import NamedTuple, cast
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -42,28 +42,13 @@ from palm_roll_env.scene import ShapeVariation, build_model
 __all__ = ["ContactSummary", "Frames", "HandSim"]
 
 
-class Frames(NamedTuple):
-    """The palm's and the object's world frames as Python floats (orientations: the 9 entries
-    of the 3x3 rotation, row by row), as :meth:`HandSim.frames` reads them."""
-
-    palm_rot: list[float]
-    palm_pos: list[float]
-    object_rot: list[float]
-    object_pos: list[float]
-
-
-class ContactSummary(NamedTuple):
-    """The object's contacts, as :meth:`HandSim.contact_summary` reads them."""
-
-    #: Contacts between the object and the hand (palm or fingers).
-    hand_contacts: int
-    #: Whether the object touches the table.
-    on_table: bool
-    #: Whether it touches the floor.
-    on_floor: bool
-    #: Whether a finger or the thumb holds it: some hand contact lies more than
-    #: :data:`~palm_roll_env.constants.PALM_SURFACE_TOLERANCE` above the palm plane.
-    held: bool
+#: The palm's and the object's world frames as Python floats, as :meth:`HandSim.frames` reads
+#: them: (palm rotation, palm position, object rotation, object position), each rotation the
+#: 9 entries of the 3x3 matrix, row by row.
+Frames = tuple[list[float], list[float], list[float], list[float]]
+#: The object's contacts, as :meth:`HandSim.contact_summary` reads them: (contacts with the
+#: hand, touches the table, touches the floor, held by a finger or the thumb).
+ContactSummary = tuple[int, bool, bool, bool]
 
 
 def as_index(ids: NDArray[np.intp]) -> slice | NDArray[np.intp]:
@@ -231,7 +216,7 @@ class HandSim:
         afresh outside one."""
         found = self._frames
         if found is None:
-            found = Frames(
+            found = (
                 self._palm_xmat.tolist(),
                 self._palm_pos.tolist(),
                 self._object_xmat.tolist(),
@@ -460,7 +445,7 @@ class HandSim:
                 if (p0 - x) * n0 + (p1 - y) * n1 + (p2 - z) * n2 > PALM_SURFACE_TOLERANCE:
                     held = True
                     break
-        summary = ContactSummary(count, table, floor, held)
+        summary = (count, table, floor, held)
         if self._reading:
             self._summary = summary
         return summary
