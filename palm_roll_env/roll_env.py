@@ -938,7 +938,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if self._full:
             if not math.isfinite(sum(a.tolist())):  # a NaN or infinite entry makes it so
                 _refuse_non_finite(a)
-            ctrl = a.clip(-1.0, 1.0) * self._ctrl_half + self._ctrl_mid
+            ctrl = np.minimum(np.maximum(a, -1.0), 1.0) * self._ctrl_half + self._ctrl_mid
             change = float(ctrl[_TILT]) - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
             ctrl[_TILT] = self._tilt_target
