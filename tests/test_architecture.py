@@ -99,11 +99,6 @@ def _reads_in(package: str, own_classes_allowed: bool) -> list[tuple[str, int, s
     ]
 
 
-#: Reads still to go, each with the reason it is left: ExpertPolicy keeps its episode in a
-#: private dict until its state machine (issue 17) gives it a public episode state.
-KNOWN_PRIVATE_READS = frozenset({("benchmarks/landing.py", "policy._memory")})
-
-
 @pytest.mark.parametrize("package", PACKAGES[1:])
 def test_no_module_outside_palm_roll_env_reads_a_private_attribute_of_another_object(
     package: str,
@@ -111,7 +106,6 @@ def test_no_module_outside_palm_roll_env_reads_a_private_attribute_of_another_ob
     found = [
         f"{path}:{line}: {expression}"
         for path, line, expression in _reads_in(package, own_classes_allowed=False)
-        if (path, expression) not in KNOWN_PRIVATE_READS
     ]
     assert not found, "\n".join(found)
 
