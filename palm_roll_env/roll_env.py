@@ -944,7 +944,9 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             ctrl[_TILT] = self._tilt_target
             self._ctrl[self._actuators] = ctrl
             return
-        # "tilt": every other actuator holds the episode's starting pose.
+        # "tilt": every other actuator holds the episode's starting pose, which reset left in
+        # ctrl (and a restored state brings back); only the tilt, and the mount's slides for a
+        # tilt_axis, change.
         x = float(a[0])
         if not math.isfinite(x):
             _refuse_non_finite(a)
@@ -955,7 +957,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
         hold = self._hold_ctrl
         ctrl = self._ctrl
-        ctrl[self._actuators] = hold
         ctrl[self._tilt_id] = self._tilt_target
         if self.tilt_axis:
             # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
