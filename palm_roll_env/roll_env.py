@@ -10,11 +10,8 @@ state and in what counts as a failure; they fill in the hooks :meth:`RollEnv._re
 
 from __future__ import annotations
 
-import functools
 import math
-import operator
-import struct
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from enum import Enum
 from typing import Any, ClassVar, NoReturn
 
@@ -29,7 +26,6 @@ from palm_roll_env.catalogue import prism_names
 from palm_roll_env.constants import ARM_JOINTS, SUPPORT_END
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.perturbation import Perturbation, PerturbationProcess
-from palm_roll_env.poses import matrix_to_quaternion
 from palm_roll_env.prior import ObjectPrior
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import prism_by_name
@@ -44,6 +40,7 @@ from palm_roll_env.roll_plan import (
 )
 from palm_roll_env.scene import ShapeVariation
 from palm_roll_env.sim import HandSim, as_index
+from palm_roll_env.validation import finite_number, integer
 from palm_roll_env.vision import PoseEstimator, VisionSensor
 
 __all__ = [
@@ -57,7 +54,10 @@ __all__ = [
     "CycleEnd",
     "RewardType",
     "RollEnv",
+    "goal_distance",
     "prior_prism",
+    "reward_of_terms",
+    "reward_terms_of",
     "simulated_object",
 ]
 
@@ -70,14 +70,9 @@ AT_REST_TIME = 0.2
 #: The observed goal is reached when the estimated roll angle is within this (rad) of the
 #: target face's.
 GOAL_TOLERANCE = 0.35
-#: Reward weights: distance term per step, success bonus, penalty for losing the object. The
-#: bonus is paid only while the object is at rest (info["at_rest"]) near the goal: a bonus for
-#: merely being near it, paid every step while success ends the episode, taught a PPO baseline
-#: to keep the cube moving near its target face and never finish.
-# Losing the object must cost more than the distance term of a whole episode, or a learner
-# prefers dropping it to lying still: 0.002 per step is at most 1 over PalmRoll's 500 steps
-# and 4 over GraspRoll's 2000, against the drop's 10. (At 1.0 the first PPO and SAC
-# baselines learned to tip the cube off the palm at once.)
+#: Reward weights: distance term per step, success bonus (paid only while the object is at
+#: rest near the goal), penalty for losing the object (more than the distance term of a whole
+#: episode). Why these: docs/notes/env_tuning.md.
 DISTANCE_WEIGHT = 0.002
 SUCCESS_BONUS = 10.0
 DROP_PENALTY = 10.0
@@ -138,36 +133,62 @@ _SLIDE_X = ARM_JOINTS.index("mount_x")
 _SLIDE_Z = ARM_JOINTS.index("mount_z")
 
 
-def _one_goal_reward_terms(
-    achieved: Sequence[float], desired: Sequence[float], at_rest: bool, dropped: bool
-) -> dict[str, float]:
-    """:meth:`RollEnv.reward_terms` of one goal pair, in floats: the array formulas'
-    operations in their order, hence their numbers (``math.atan2``, which the step uses too)."""
+def goal_distance(achieved: Any, desired: Any) -> Any:
+    """The angle (rad, in [0, pi]) between achieved and desired goals (cos, sin) of the roll
+    angle: floats for one pair given as two float pairs (``math.atan2``, as the step computes
+    it), arrays for arrays of goals (shape (..., 2))."""
+    if isinstance(achieved, np.ndarray) or isinstance(desired, np.ndarray):
+        cos = np.sum(achieved * desired, axis=-1)
+        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
+        return np.abs(np.arctan2(sin, cos))
     (a0, a1), (d0, d1) = achieved, desired
-    distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
-    return {
-        "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-        "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) and at_rest and not dropped),
+    return abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
+
+
+def reward_terms_of(
+    distance: Any,
+    at_rest: Any,
+    dropped: Any,
+    reward_type: RewardType = RewardType.DEFAULT,
+    gamma: float = 0.99,
+    previous_distance: Any = None,
+) -> dict[str, Any]:
+    """The reward's terms (PalmRollEnv's Rewards) from the goal angle ``distance``
+    (:func:`goal_distance`), for one transition (floats and bools) or a batch (arrays).
+
+    ``"default"``: the distance term, the success bonus (near the goal and at rest, not
+    dropped) and the drop penalty; ``"sparse"``: the bonus and the penalty; ``"dense"``: those
+    two and the shaping ``gamma Phi(distance) - Phi(previous_distance)`` of the potential
+    ``Phi = -SHAPING_WEIGHT * distance / pi``. The reward is the sum of the terms
+    (:func:`reward_of_terms`).
+    """
+    kept = ~dropped if isinstance(dropped, np.ndarray) else not dropped
+    near = distance < GOAL_TOLERANCE
+    terms = {
+        "reward_distance": (
+            -DISTANCE_WEIGHT * distance / math.pi
+            if reward_type is RewardType.DEFAULT
+            else distance * 0.0
+        ),
+        "reward_success": SUCCESS_BONUS * (near & at_rest & kept),
         "reward_drop": -DROP_PENALTY * dropped,
     }
+    if reward_type is RewardType.DENSE:
+        if previous_distance is None:
+            raise ValueError(
+                "the dense reward needs info['previous_achieved_goal'] (the step's info carries it)"
+            )
+        scale = -SHAPING_WEIGHT / math.pi
+        terms["reward_shaping"] = gamma * scale * distance - scale * previous_distance
+    return terms
 
 
-def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}={value!r} is not allowed; give an integer >= {minimum}")
-    return int(value)
-
-
-def _finite(name: str, value: Any, minimum: float = 0.0, strict: bool = False) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} is not a number") from None
-    ok = math.isfinite(number) and (number > minimum if strict else number >= minimum)
-    if not ok:
-        bound = f"> {minimum}" if strict else f">= {minimum}"
-        raise ValueError(f"{name}={value!r} is not allowed; give a finite number {bound}")
-    return number
+def reward_of_terms(terms: Mapping[str, Any]) -> Any:
+    """The reward: the sum of its terms (:func:`reward_terms_of`)."""
+    total = terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
+    if "reward_shaping" in terms:
+        total = total + terms["reward_shaping"]
+    return total
 
 
 def simulated_object(
@@ -187,9 +208,9 @@ def simulated_object(
     base = RollEnv._resolve_prism(prism)
     changes: dict[str, Any] = {}
     if mass is not None:
-        changes["mass"] = _finite("mass", mass, strict=True)
+        changes["mass"] = finite_number("mass", mass, 0.0, strict=True)
     if friction is not None:
-        changes["friction"] = _finite("friction", friction, strict=True)
+        changes["friction"] = finite_number("friction", friction, 0.0, strict=True)
     if com_offset is not None:
         try:
             changes["com_offset"] = tuple(float(v) for v in com_offset)
@@ -313,14 +334,14 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 f"reward_type={reward_type!r} is not allowed; choose one of "
                 f"{[t.value for t in RewardType]}"
             ) from None
-        self.reward_gamma = _finite("reward_gamma", reward_gamma)
+        self.reward_gamma = finite_number("reward_gamma", reward_gamma, 0.0)
         if self.reward_gamma > 1.0:
             raise ValueError(f"reward_gamma={reward_gamma!r} is not allowed; give one in [0, 1]")
-        self.cycle_max_steps = _positive_int("cycle_max_steps", cycle_max_steps)
-        self.cycle_step_limit = _positive_int("cycle_step_limit", cycle_step_limit)
-        self.frame_skip = _positive_int("frame_skip", frame_skip)
-        self._vision_noise_std = _finite("vision_noise_std", vision_noise_std)
-        self.vision_vertices = _positive_int("vision_vertices", vision_vertices, minimum=3)
+        self.cycle_max_steps = integer("cycle_max_steps", cycle_max_steps)
+        self.cycle_step_limit = integer("cycle_step_limit", cycle_step_limit)
+        self.frame_skip = integer("frame_skip", frame_skip)
+        self._vision_noise_std = finite_number("vision_noise_std", vision_noise_std, 0.0)
+        self.vision_vertices = integer("vision_vertices", vision_vertices, minimum=3)
         self.randomization = Randomization.from_any(randomize)
         if action_mode not in self.action_modes:
             raise ValueError(
@@ -351,15 +372,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         #: The plan of the roll (palm_roll_env.roll_plan); None where the task decides the
         #: face the roll starts from during the episode (GraspRoll-v0's grasp).
         self.roll_plan: RollPlan | None = self._plan_roll(self.initial_face, self.target_face)
-        self.max_tilt_rate = _finite("max_tilt_rate", max_tilt_rate, strict=True)
-        self.tilt_axis = _finite("tilt_axis", tilt_axis, minimum=-0.1)
+        self.max_tilt_rate = finite_number("max_tilt_rate", max_tilt_rate, 0.0, strict=True)
+        self.tilt_axis = finite_number("tilt_axis", tilt_axis, -0.1)
         if self.tilt_axis > 0.15:
             raise ValueError(
                 f"tilt_axis={tilt_axis!r} is not allowed; give a hand z in [-0.1, 0.15] m"
             )
         self.shape_variation = ShapeVariation(rough_faces=rough_faces, end_tilt=end_tilt)
         self._prior_mass = (
-            None if prior_mass is None else _finite("prior_mass", prior_mass, strict=True)
+            None
+            if prior_mass is None
+            else finite_number("prior_mass", prior_mass, 0.0, strict=True)
         )
         # "human" opens MuJoCo's viewer, which needs a display; without one it is not offered.
         display = has_display()
@@ -370,8 +393,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 + ("" if display else " ('human' needs a display)")
             )
         self.render_mode = render_mode
-        self.width = _positive_int("width", width)
-        self.height = _positive_int("height", height)
+        self.width = integer("width", width)
+        self.height = integer("height", height)
         if camera is not None and camera_name is not None and camera != camera_name:
             raise ValueError(
                 f"camera={camera!r} and camera_name={camera_name!r} differ; camera is another "
@@ -446,23 +469,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         self._hand_qpos = as_index(sim.hand_qpos)
         self._hand_qvel = as_index(sim.hand_qvel)
         self._arm_qpos = as_index(sim.arm_qpos)
-        # The action's entries in the order of MuJoCo's ctrl (the arm's actuators come last
-        # there), and where in ctrl they go: all of it, as a slice, for the scene's model.
-        order = np.argsort(sim.actuator_ids, kind="stable")
-        self._ctrl_order = order
-        slots = order.tolist()
-        self._to_ctrl_order = (
-            operator.itemgetter(*slots) if len(slots) > 1 else lambda v: (v[slots[0]],)
-        )
-        self._ctrl_slots = as_index(np.asarray(sim.actuator_ids)[order])
-        self._half_ctrl_order = self._ctrl_half[order].tolist()
-        self._mid_ctrl_order = self._ctrl_mid[order].tolist()
-        #: write_ctrl(*values): the values, in ctrl order, into their slots of MuJoCo's ctrl.
-        self._write_ctrl = self._ctrl_writer(self._ctrl_slots)
-        self._tilt_slot = int(np.flatnonzero(order == _TILT)[0])
-        #: The hold controls in ctrl order, and the _hold_ctrl array they were read from.
-        self._hold_in_ctrl_order: NDArray[np.float64] | None = None
-        self._hold_of: NDArray[np.float64] | None = None
+        #: Where the env's actuators (ARM_ACTUATORS, then HAND_ACTUATORS) sit in MuJoCo's ctrl.
+        self._actuators = as_index(sim.actuator_ids)
         self._tilt_id = int(sim.actuator_ids[_TILT])
         self._slide_x_id = int(sim.actuator_ids[_SLIDE_X])
         self._slide_z_id = int(sim.actuator_ids[_SLIDE_Z])
@@ -483,20 +491,21 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             else None
         )
         self._pose_estimator = PoseEstimator(self.sensor.model_points)
+        #: The palm's orientation (a flat view) and its quaternion for the observation.
+        self._palm_xmat = data.site_xmat[sim.palm_site]
+        self._palm_quat = np.zeros(4)
         #: The obs dict _get_obs made last and its achieved goal as floats.
         self._achieved_of: dict[str, NDArray[np.float64]] | None = None
         self._achieved = (1.0, 0.0)
         self._desired_goal = np.array([math.cos(self._target_angle), math.sin(self._target_angle)])
         self._desired = (float(self._desired_goal[0]), float(self._desired_goal[1]))
         cls = type(self)
-        # The step takes the reward from the info's terms unless a subclass changes the rule.
-        own_rule = (
+        #: No subclass changes the reward rule: the step works the terms out in floats and
+        #: sums them.
+        self._own_reward_rule = (
             cls.compute_reward is RollEnv.compute_reward
             and cls.reward_terms is RollEnv.reward_terms
         )
-        self._plain_reward = own_rule and self.reward_type is RewardType.DEFAULT
-        #: The reward is the sum of the info's terms (no subclass changes the rule).
-        self._terms_reward = own_rule
         self._vision_slice = self.observation_layout.blocks["vision"]
 
     # --- arguments -------------------------------------------------------------------------
@@ -807,9 +816,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             )
         finally:
             sim.end_readout()
-        if self._terms_reward:
-            reward = info["reward_distance"] + info["reward_success"] + info["reward_drop"]
-            reward += info.get("reward_shaping", 0.0)
+        if self._own_reward_rule:
+            reward = float(reward_of_terms(info))
         else:
             reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
@@ -824,7 +832,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if a.shape != (1,):
             raise ValueError(f"action has shape {a.shape}; this environment takes (1,)")
         x = float(a[0])
-        if x != x:
+        if math.isnan(x):
             raise ValueError("action is NaN; give a number in [-1, 1]")
         x = min(max(x, -1.0), 1.0)
         lo, hi = CYCLE_TILT_RANGE
@@ -849,10 +857,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         ``r1`` along the horizontal of hand +z (``forward``), or ``r0`` the other way, by
         :data:`CYCLE_APEX_MARGIN`."""
         sim = self.sim
-        palm, _, obj, pos = sim._frame_floats()
+        palm, _, obj, pos = sim.frames()
         f = self._prism.faces[face]
         y, z = (f.r1 if forward else f.r0).tolist()
-        com = sim._object_com.tolist()
+        com = sim.object_com.tolist()
         d0 = com[0] - (pos[0] + obj[1] * y + obj[2] * z)
         d1 = com[1] - (pos[1] + obj[4] * y + obj[5] * z)
         z0, z1 = palm[2], palm[5]
@@ -923,45 +931,32 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         return self._cycle_obs(obs, previous_vision), reward, terminated, truncated, info
 
     def _apply_action(self, a: NDArray[np.floating[Any]]) -> None:
-        """Write the controls of action ``a`` (clipped to [-1, 1]); ``a`` is kept.
-
-        A NaN or infinite entry raises ValueError naming the entries (nothing is written).
-
-        The action's entries are read as Python floats (a float32 entry widens exactly), clipped
-        and mapped onto the control ranges, ``x * half + mid``, in float64 as the array formula
-        rounds them, in the order of MuJoCo's ctrl, which then takes them in one write.
-        """
+        """Write the controls of action ``a`` (clipped to [-1, 1], mapped linearly onto the
+        control ranges); ``a`` is kept. A NaN or infinite entry raises ValueError naming the
+        entries (nothing is written)."""
         tilt_step = self._tilt_step
         if self._full:
-            values = self._to_ctrl_order(a.tolist())
-            if not math.isfinite(sum(values)):  # a NaN or infinite entry makes the sum so
+            if not math.isfinite(sum(a.tolist())):  # a NaN or infinite entry makes it so
                 _refuse_non_finite(a)
-            if min(values) < -1.0 or max(values) > 1.0:
-                values = [1.0 if x > 1.0 else max(x, -1.0) for x in values]
-            # x * half + mid, entry by entry in C (map), not in bytecode.
-            scaled = map(operator.mul, values, self._half_ctrl_order)
-            ctrl = list(map(operator.add, scaled, self._mid_ctrl_order))
-            slot = self._tilt_slot
-            change = ctrl[slot] - self._tilt_target
+            ctrl = np.minimum(np.maximum(a, -1.0), 1.0) * self._ctrl_half + self._ctrl_mid
+            change = float(ctrl[_TILT]) - self._tilt_target
             self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
-            ctrl[slot] = self._tilt_target
-            self._write_ctrl(*ctrl)
+            ctrl[_TILT] = self._tilt_target
+            self._ctrl[self._actuators] = ctrl
             return
-        # "tilt": every other actuator holds the episode's starting pose.
+        # "tilt": every other actuator holds the episode's starting pose, which reset left in
+        # ctrl (and a restored state brings back); only the tilt, and the mount's slides for a
+        # tilt_axis, change.
         x = float(a[0])
         if not math.isfinite(x):
             _refuse_non_finite(a)
-        x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+        x = min(max(x, -1.0), 1.0)
         # The tilt target moves toward the command at most max_tilt_rate: a step change of the
         # tilt slams the palm and throws the object.
         change = self._tilt_mid + x * self._tilt_half - self._tilt_target
         self._tilt_target += -tilt_step if change < -tilt_step else min(change, tilt_step)
         hold = self._hold_ctrl
-        if hold is not self._hold_of:  # a new episode's hold pose: in ctrl order, once
-            self._hold_in_ctrl_order = hold[self._ctrl_order]
-            self._hold_of = hold
         ctrl = self._ctrl
-        ctrl[self._ctrl_slots] = self._hold_in_ctrl_order
         ctrl[self._tilt_id] = self._tilt_target
         if self.tilt_axis:
             # Turn about the line at hand z = tilt_axis instead of the mount's hinge (through
@@ -970,23 +965,6 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             axis, tilt = self.tilt_axis, self._tilt_target
             ctrl[self._slide_x_id] = hold[_SLIDE_X] + axis * (1.0 - math.cos(tilt))
             ctrl[self._slide_z_id] = hold[_SLIDE_Z] + axis * math.sin(tilt)
-
-    def _ctrl_writer(self, slots: slice | NDArray[np.intp]) -> Callable[..., None]:
-        """A function that writes its arguments (floats) into ``ctrl[slots]``.
-
-        For a slice (the scene's model: the actuators fill ctrl), it packs them as doubles
-        straight into MuJoCo's ctrl, exactly the numbers NumPy would store, in one C call
-        instead of NumPy's conversion of a list of floats.
-        """
-        ctrl = self._ctrl
-        if isinstance(slots, slice) and ctrl.flags.c_contiguous:
-            pack = struct.Struct(f"@{slots.stop - slots.start}d").pack_into
-            return functools.partial(pack, ctrl, slots.start * ctrl.itemsize)
-
-        def write(*values: float) -> None:
-            ctrl[slots] = values
-
-        return write
 
     # --- hooks for the tasks ---------------------------------------------------------------
     def _reset_task(self, variation: Variation) -> None:
@@ -1000,17 +978,17 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     # --- observation -----------------------------------------------------------------------
     def _get_obs(self) -> dict[str, NDArray[np.float64]]:
         sim = self.sim
-        palm, _, obj, obj_pos = sim._frame_floats()
+        palm, _, obj, obj_pos = sim.frames()
         sensor = self.sensor
         noisy = sensor.noise_std != 0.0
         # The generator is read only for a noisy measurement.
-        vision = sensor._measure_flat(obj, obj_pos, self.np_random if noisy else None)
+        vision = sensor.measure_flat(obj, obj_pos, self.np_random if noisy else None)
         # The roll angle about the hand x-axis, atan2(R_hand[2, 1], R_hand[1, 1]) of the object's
         # orientation in the hand R_hand = palm_rot.T @ est_rot, from the estimate's y column.
         # A noiseless sensor's corners are the object's own, so their fit gives its orientation
         # back (to rounding, about 1e-16), and the angle is read from that orientation instead.
         if noisy:
-            r01, r11, r21 = self._pose_estimator._second_column_of_flat(vision)
+            _, r01, _, _, r11, _, _, r21, _ = self._pose_estimator.rotation_floats(vision)
         else:
             r01, r11, r21 = obj[1], obj[4], obj[7]
         _, p01, p02, _, p11, p12, _, p21, p22 = palm
@@ -1022,9 +1000,10 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 self._qvel[self._hand_qvel],
                 self._qpos[self._arm_qpos],
             )
-        palm_quat = matrix_to_quaternion(palm)
+        palm_quat = self._palm_quat
+        mujoco.mju_mat2Quat(palm_quat, self._palm_xmat)
         observation = np.concatenate(
-            (vision, joints[0], joints[1], joints[2], sim._palm_pos, palm_quat)
+            (vision, joints[0], joints[1], joints[2], sim.palm_position, palm_quat)
         )
         achieved = (math.cos(angle), math.sin(angle))
         # Fresh arrays, handed out as they are: the env keeps this dict only to return a copy
@@ -1055,11 +1034,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sequence of info dicts, as hindsight experience replay calls it. The reward is the sum
         of the terms of :meth:`reward_terms`.
         """
-        terms = self.reward_terms(achieved_goal, desired_goal, info)
-        total = terms["reward_distance"] + terms["reward_success"] + terms["reward_drop"]
-        if "reward_shaping" in terms:
-            total = total + terms["reward_shaping"]
-        return total
+        return reward_of_terms(self.reward_terms(achieved_goal, desired_goal, info))
 
     def reward_terms(
         self,
@@ -1067,41 +1042,52 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         desired_goal: NDArray[np.float64],
         info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
     ) -> dict[str, Any]:
-        """The reward's terms (see the class docstring); scalars for a single goal."""
+        """The reward's terms (see the class docstring); floats for a single goal.
+
+        Reads ``info["at_rest"]``, ``info["dropped"]`` and, for the "dense" reward,
+        ``info["previous_achieved_goal"]``.
+        """
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
-        kind = self.reward_type
-        if kind is not RewardType.DEFAULT:
-            return self._learner_reward_terms(achieved, desired, info)
+        dense = self.reward_type is RewardType.DENSE
         if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
-            return _one_goal_reward_terms(
-                achieved.tolist(),
-                desired.tolist(),
+            goal = desired.tolist()
+            previous = info.get("previous_achieved_goal") if dense else None
+            before = (
+                None if previous is None else goal_distance(np.asarray(previous).tolist(), goal)
+            )
+            terms = reward_terms_of(
+                goal_distance(achieved.tolist(), goal),
                 bool(info.get("at_rest", False)),
                 bool(info.get("dropped", False)),
+                self.reward_type,
+                self.reward_gamma,
+                before,
             )
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        # One goal pair: math.atan2, as the step computes it (NumPy's vectorised arctan2 may
-        # differ from it in the last bit on some CPUs, and costs a ufunc call per step).
-        single = achieved.ndim == 1
-        distance = (
-            abs(math.atan2(float(sin), float(cos))) if single else np.abs(np.arctan2(sin, cos))
-        )
-        if isinstance(info, Mapping):
-            dropped = np.asarray(bool(info.get("dropped", False)))
-            at_rest = np.asarray(bool(info.get("at_rest", False)))
-        else:
-            dropped = np.array([bool(i.get("dropped", False)) for i in info])
-            at_rest = np.array([bool(i.get("at_rest", False)) for i in info])
-        terms = {
-            "reward_distance": -DISTANCE_WEIGHT * distance / math.pi,
-            "reward_success": SUCCESS_BONUS * ((distance < GOAL_TOLERANCE) & at_rest & ~dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if single:
             return {key: float(value) for key, value in terms.items()}
-        return terms
+        infos = [info] if isinstance(info, Mapping) else list(info)
+        at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
+        dropped = np.array([bool(i.get("dropped", False)) for i in infos])
+        previous_distance = None
+        if dense:
+            previous = np.array(
+                [i.get("previous_achieved_goal", (math.nan, math.nan)) for i in infos],
+                dtype=np.float64,
+            )
+            if not np.isnan(previous).any():
+                previous_distance = goal_distance(
+                    previous[0] if isinstance(info, Mapping) else previous, desired
+                )
+        if isinstance(info, Mapping):
+            at_rest, dropped = at_rest[0], dropped[0]
+        return reward_terms_of(
+            goal_distance(achieved, desired),
+            at_rest,
+            dropped,
+            self.reward_type,
+            self.reward_gamma,
+            previous_distance,
+        )
 
     def potential(
         self, achieved_goal: NDArray[np.float64], desired_goal: NDArray[np.float64]
@@ -1110,79 +1096,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         goals: the remaining roll angle of the "dense" reward (single goals or batches)."""
         achieved = np.asarray(achieved_goal, dtype=np.float64)
         desired = np.asarray(desired_goal, dtype=np.float64)
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        phi = -SHAPING_WEIGHT * np.abs(np.arctan2(sin, cos)) / math.pi
+        phi = -SHAPING_WEIGHT * goal_distance(achieved, desired) / math.pi
         return float(phi) if np.ndim(phi) == 0 else phi
-
-    def _learner_reward_terms(
-        self,
-        achieved: NDArray[np.float64],
-        desired: NDArray[np.float64],
-        info: Mapping[str, Any] | Sequence[Mapping[str, Any]] | NDArray[Any],
-    ) -> dict[str, Any]:
-        """The terms of the "sparse" and "dense" rewards (see the class docstring)."""
-        if achieved.ndim == 1 and desired.ndim == 1 and isinstance(info, Mapping):
-            return self._one_goal_learner_terms(achieved.tolist(), desired.tolist(), info)
-        infos = [info] if isinstance(info, Mapping) else list(info)
-        dropped = np.array([bool(i.get("dropped", False)) for i in infos])
-        at_rest = np.array([bool(i.get("at_rest", False)) for i in infos])
-        cos = np.sum(achieved * desired, axis=-1)
-        sin = achieved[..., 0] * desired[..., 1] - achieved[..., 1] * desired[..., 0]
-        near = np.abs(np.arctan2(sin, cos)) < GOAL_TOLERANCE
-        single = achieved.ndim == 1 and isinstance(info, Mapping)
-        if single:
-            dropped, at_rest = dropped[0], at_rest[0]
-        terms: dict[str, Any] = {
-            "reward_distance": np.zeros_like(cos) if not single else 0.0,
-            "reward_success": SUCCESS_BONUS * (near & at_rest & ~dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if self.reward_type is RewardType.DENSE:
-            previous = np.array(
-                [i.get("previous_achieved_goal", (math.nan, math.nan)) for i in infos],
-                dtype=np.float64,
-            )
-            if single:
-                previous = previous[0]
-            if np.isnan(previous).any():
-                raise ValueError(
-                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
-                    "carries it)"
-                )
-            terms["reward_shaping"] = self.reward_gamma * self.potential(
-                achieved, desired
-            ) - self.potential(previous, desired)
-        if single:
-            return {key: float(value) for key, value in terms.items()}
-        return terms
-
-    def _one_goal_learner_terms(
-        self, achieved: list[float], desired: list[float], info: Mapping[str, Any]
-    ) -> dict[str, float]:
-        """:meth:`_learner_reward_terms` of one goal pair, in floats (the step's path)."""
-        (a0, a1), (d0, d1) = achieved, desired
-        distance = abs(math.atan2(a0 * d1 - a1 * d0, a0 * d0 + a1 * d1))
-        dropped = bool(info.get("dropped", False))
-        near = distance < GOAL_TOLERANCE
-        terms = {
-            "reward_distance": 0.0,
-            "reward_success": SUCCESS_BONUS
-            * (near and bool(info.get("at_rest", False)) and not dropped),
-            "reward_drop": -DROP_PENALTY * dropped,
-        }
-        if self.reward_type is RewardType.DENSE:
-            previous = info.get("previous_achieved_goal")
-            if previous is None:
-                raise ValueError(
-                    "the dense reward needs info['previous_achieved_goal'] (the step's info "
-                    "carries it)"
-                )
-            p0, p1 = (float(v) for v in previous)
-            before = abs(math.atan2(p0 * d1 - p1 * d0, p0 * d0 + p1 * d1))
-            scale = -SHAPING_WEIGHT / math.pi
-            terms["reward_shaping"] = self.reward_gamma * scale * distance - scale * before
-        return {key: float(value) for key, value in terms.items()}
 
     # --- info: the true state, for evaluation ----------------------------------------------
     def _get_info(
@@ -1195,15 +1110,15 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> dict[str, Any]:
         sim = self.sim
         # Both orientations as floats, read once per step, for the face, the energy, the tilt.
-        palm, _, obj, obj_pos = sim._frame_floats()
-        quat = sim._object_xquat.copy()  # MuJoCo's own, from which xmat was made
-        w0, w1, w2, v0, v1, v2 = sim._object_cvel.tolist()  # angular, then linear
+        palm, _, obj, obj_pos = sim.frames()
+        quat = sim.object_quat.copy()  # MuJoCo's own, from which xmat was made
+        w0, w1, w2, v0, v1, v2 = sim.object_cvel.tolist()  # angular, then linear
         velocity = np.array([v0, v1, v2, w0, w1, w2])
         speed_sq = v0 * v0 + v1 * v1 + v2 * v2
         speed = math.sqrt(speed_sq)
         spin = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        face = sim._resting_face_of(obj, palm)
-        contacts, on_table, on_floor, held = sim._contact_summary()
+        face = sim.resting_face()
+        contacts, on_table, on_floor, held = sim.contact_summary()
         # Resting on the hand: supported from below by the palm or the straight fingers only,
         # not held by a finger from the side, not touching the table.
         on_hand = contacts > 0 and not (held or on_table or on_floor)
@@ -1216,7 +1131,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         # The palm's tilt: the angle of hand +z (the third column) below the horizontal (the
         # paper's theta).
         tilt = math.atan2(-palm[8], math.hypot(palm[2], palm[5]))
-        pos = sim._object_pos.copy()
+        pos = sim.object_position.copy()
         # A NaN or inf in the velocity or the orientation reaches the energy; nan_to_num leaves
         # finite arrays as they are, so testing a sum is enough (obj_pos: pos, as floats; the
         # quaternion is finite when the rotation it comes from, obj, is).
@@ -1238,17 +1153,27 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             "time": self._data.time,
             "perturbation_force": self._perturbation_force.copy(),
         }
-        if self._plain_reward:
-            # The reward terms from the floats the step already has (what reward_terms, and so
-            # compute_reward, gives for this goal pair).
+        if self.reward_type is RewardType.DENSE:
+            # The achieved goal of the step before (of this one at reset: no progress).
+            info["previous_achieved_goal"] = (
+                obs["achieved_goal"].copy() if previous is None else previous.copy()
+            )
+        if self._own_reward_rule:
+            # The terms from the floats the step already has (what reward_terms gives).
             achieved = self._achieved if obs is self._achieved_of else obs["achieved_goal"].tolist()
-            info.update(_one_goal_reward_terms(achieved, self._desired, at_rest, dropped))
-        else:
+            before = None
             if self.reward_type is RewardType.DENSE:
-                # The achieved goal of the step before (of this one at reset: no progress).
-                info["previous_achieved_goal"] = (
-                    obs["achieved_goal"].copy() if previous is None else previous.copy()
-                )
+                before = goal_distance(info["previous_achieved_goal"].tolist(), self._desired)
+            terms = reward_terms_of(
+                goal_distance(achieved, self._desired),
+                at_rest,
+                dropped,
+                self.reward_type,
+                self.reward_gamma,
+                before,
+            )
+            info.update(terms)  # floats, from floats
+        else:
             info.update(self.reward_terms(obs["achieved_goal"], obs["desired_goal"], info))
         return info
 
@@ -1271,7 +1196,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             self._inertia_of, self._inertia_rows = prism, ((i00, i01, i02), (i11, i12, i22))
             self._object_mass = prism.mass
         if rot is None:
-            rot = self.sim._object_xmat.tolist()
+            rot = self.sim.frames()[2]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         b0 = r00 * w0 + r10 * w1 + r20 * w2
         b1 = r01 * w0 + r11 * w1 + r21 * w2
@@ -1295,15 +1220,11 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         checked is the last step's integration, whose qpos is finite when qvel is (the qpos
         it started from was checked), so testing qvel is enough.
         """
-        numbers = self._warning_number.tolist()  # _divergence_count, inline
-        i, j, k = _DIVERGENCE_INDEX
-        count = numbers[i] + numbers[j] + numbers[k]
+        count = self._divergence_count()
         diverged = count > self._warnings_seen
         self._warnings_seen = count
-        # The sum of the floats is not finite when some entry is NaN or infinite (or when they
-        # are so large that it overflows, far beyond MuJoCo's own limit, mjMAXVAL = 1e10). A
-        # Python sum, not NumPy's dot: the BLAS call's code is cold after mj_step and cost
-        # about 2 us more per env step.
+        # The sum is not finite when some entry is NaN or infinite (or when they are so large
+        # that it overflows, far beyond MuJoCo's own limit, mjMAXVAL = 1e10).
         return diverged or not math.isfinite(sum(self._qvel.tolist()))
 
     # --- rendering -------------------------------------------------------------------------
