@@ -79,6 +79,8 @@ class ExpertConfig:
             (the transport itself lasts until the release test or its time-out).
         release_time: Duration (s) of the release (fingers straighten, hand slides).
         level_time: Duration (s) in which the palm levels again while the object settles.
+        align_time: Duration (s) in which the fingers' side joints straighten after the object
+            has settled on the palm (``ALIGN``).
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.
         settle_speed: The dropped object is settled on the palm below this estimated speed
@@ -114,6 +116,7 @@ class ExpertConfig:
     transport_time: float = 0.4
     release_time: float = 0.1
     level_time: float = 0.3
+    align_time: float = 0.3
     approach_height: float = 0.04
     lift_height: float = 0.10
     settle_speed: float = 0.01
@@ -132,6 +135,7 @@ class ExpertConfig:
             "transport_time",
             "release_time",
             "level_time",
+            "align_time",
             "transport_step",
             "transport_speed",
         ):

@@ -22,7 +22,11 @@ machine over the :class:`Phase` members, in this order:
    during the fall unless the held object is turned toward the next face
    (:meth:`ExpertPolicy.keeps_tilt`).
 5. ``SETTLE`` -- the palm levels until the object rests on it.
-6. ``ROLL`` -- the palm expert's tilt each contact cycle
+6. ``ALIGN`` -- the middle and ring fingers' side joints J4, splayed apart by the grasp,
+   return to straight, so that the straight fingers beyond the knuckles make one support
+   again (splayed, they left a gap under the hand's middle into which an object rolled over
+   the knuckles sank and tumbled off sideways).
+7. ``ROLL`` -- the palm expert's tilt each contact cycle
    (:class:`controllers.palm_policies.PalmExpert`), with the finger corrections
    (:mod:`controllers.finger_corrections`) until the object rests on the target face.
 
@@ -59,6 +63,7 @@ from controllers.finger_corrections import (
     PUSH_ANGLE,
     correction_finger,
     deviation_about_y,
+    over_fingers,
     overshoot_bend,
 )
 from controllers.grasp import GraspPlan, NoGraspError, grasp_pairs, holding_torques, plan_grasp
@@ -88,6 +93,8 @@ _ARM = {j: i for i, j in enumerate(ARM_JOINTS)}
 _FINGER_FLEXION = tuple(
     j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123"
 )
+#: The four fingers' side joints J4 (the grasp splays the middle and ring fingers' apart).
+_SIDE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "4")
 
 
 class Phase(str, Enum):
@@ -102,6 +109,7 @@ class Phase(str, Enum):
     TRANSPORT = "transport"
     RELEASE = "release"
     SETTLE = "settle"
+    ALIGN = "align"
     ROLL = "roll"
 
 
@@ -291,6 +299,7 @@ class ExpertPolicy:
             Phase.TRANSPORT: self._transport,
             Phase.RELEASE: self._release,
             Phase.SETTLE: self._settle,
+            Phase.ALIGN: self._align,
             Phase.ROLL: self._roll,
         }
 
@@ -491,7 +500,7 @@ class ExpertPolicy:
 
     def _settle(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Level the palm (if it kept its tilt through the landing) until the object has been
-        still for ``settle_time`` (or ``settle_timeout``); then the palm expert starts anew.
+        still for ``settle_time`` (or ``settle_timeout``); then the fingers align.
 
         Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg (face 1),
         from where the roll overshot the target face.
@@ -505,12 +514,22 @@ class ExpertPolicy:
         ep.rest = ep.rest + self.dt if speed < cfg.settle_speed else 0.0
         if ep.rest < cfg.settle_time and ep.t <= cfg.settle_timeout:
             return PhaseStep(target)
+        return PhaseStep(target, Phase.ALIGN)
+
+    def _align(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Bring the side joints J4 of the fingers back to straight over ``align_time`` while
+        the object rests on the palm; then the palm expert starts anew."""
+        goal = {**ep.start, **{j: 0.0 for j in _SIDE_JOINTS}}
+        target = _blend(ep.start, goal, _smooth(ep.t / self.config.align_time))
+        if ep.t < self.config.align_time:
+            return PhaseStep(target)
         ep.palm = self.palm.new_episode(ep.goal)
         return PhaseStep(target, Phase.ROLL)
 
     def _roll(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """The palm expert's tilt; the finger corrections (overshoot bend, deviation push)
-        until the object rests on the target face."""
+        until the object rests on the target face; no push while the object lies over the
+        fingers (:func:`controllers.finger_corrections.over_fingers`)."""
         palm = ep.palm
         target = dict(ep.start)
         target["mount_tilt"] = self.palm.tilt(palm, obs)
@@ -551,11 +570,12 @@ class ExpertPolicy:
             corners = (
                 state.palm_rot.T @ (self.layout.vision(obs) - obs[self.layout.blocks["palm_pos"]]).T
             ).T
-            choice = correction_finger(deviation_about_y(rot_in_hand), corners)
-            if choice is not None:
-                finger, _ = choice
-                target[f"{finger}J3"] = target[f"{finger}J3"] + PUSH_ANGLE
-                ep.push = finger
+            choice = None
+            if not over_fingers(corners):
+                choice = correction_finger(deviation_about_y(rot_in_hand), corners)
+            ep.push = None if choice is None else choice[0]
+            if ep.push is not None:
+                target[f"{ep.push}J3"] = target[f"{ep.push}J3"] + PUSH_ANGLE
         return PhaseStep(target)
 
     # --- holding, transport and release ----------------------------------------------------

@@ -5,7 +5,9 @@
   (:func:`overshoot_bend`).
 * Deviation about the hand y-axis: the object's joining edges should stay along hand x. When
   they turn about the palm normal, a finger pushes one of the two extreme points of the object
-  along x so as to turn it back (:func:`deviation_about_y`, :func:`correction_finger`).
+  along x so as to turn it back (:func:`deviation_about_y`, :func:`correction_finger`), only
+  while the whole object lies on the palm (:func:`over_fingers`): a finger bent under an object
+  that lies over the knuckles lifts that side of it instead of pushing it.
 """
 
 from __future__ import annotations
@@ -15,11 +17,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from palm_roll_env.constants import PALM_LENGTH
+
 __all__ = [
     "BEND_ANGLE",
     "PUSH_ANGLE",
     "correction_finger",
     "deviation_about_y",
+    "over_fingers",
     "overshoot_bend",
 ]
 
@@ -34,6 +39,8 @@ BEND_ANGLE = math.radians(10.0)
 PUSH_ANGLE = math.radians(15.0)
 #: Hand-frame x of the four fingers' knuckles (m): FF, MF, RF, LF.
 KNUCKLE_X = {"FF": 0.033, "MF": 0.011, "RF": -0.011, "LF": -0.033}
+#: Hand-frame z of the knuckle line (m): the palm's fingertip-side edge.
+KNUCKLE_Z = 0.5 * PALM_LENGTH
 
 
 def overshoot_bend(energy_past_apex: float, last_cycle: bool) -> float:
@@ -55,6 +62,18 @@ def deviation_about_y(rot_in_hand: FloatArray) -> float:
     if ex[0] < 0.0:
         ex = -ex
     return math.atan2(-ex[2], ex[0])
+
+
+def over_fingers(corners_in_hand: FloatArray) -> bool:
+    """Whether some corner of the object (hand frame, ``(k, 3)``) lies beyond the knuckle line,
+    over the straight fingers.
+
+    A finger bent at J3 there rises under the object: on the star landed over the knuckles
+    (GraspRoll-v0, face 0 to 3, 0.5 kg, seed 0) the pushes of the ring and little fingers
+    tipped it sideways off the target face and it tumbled; without them it came to rest
+    (docs/notes/full_expert.md).
+    """
+    return bool(np.max(np.asarray(corners_in_hand)[:, 2]) > KNUCKLE_Z)
 
 
 def correction_finger(

@@ -168,7 +168,7 @@ def test_release_straightens_the_fingers_swings_the_thumb_and_slides_the_hand(
     assert end.targets["FFJ4"] == start["FFJ4"]  # the side joints stay put
 
 
-def test_settle_levels_the_palm_and_hands_over_to_a_new_roll_once_the_object_is_still(
+def test_settle_levels_the_palm_and_hands_over_to_the_alignment_once_the_object_is_still(
     palm: Any,
 ) -> None:
     _, policy, obs = palm
@@ -185,7 +185,7 @@ def test_settle_levels_the_palm_and_hands_over_to_a_new_roll_once_the_object_is_
     assert moving.next_phase is None and episode.rest == 0.0
     episode.rest = CFG.settle_time
     still = policy.decide(episode, obs["observation"])
-    assert still.next_phase is Phase.ROLL and episode.palm is not old_palm
+    assert still.next_phase is Phase.ALIGN and episode.palm is old_palm
 
 
 def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
@@ -194,7 +194,26 @@ def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
     episode.enter(Phase.SETTLE, episode.start)
     episode.last_com = np.full(3, 10.0)  # far away: the object is seen moving
     episode.t = CFG.settle_timeout + policy.dt
-    assert policy.decide(episode, obs["observation"]).next_phase is Phase.ROLL
+    assert policy.decide(episode, obs["observation"]).next_phase is Phase.ALIGN
+
+
+def test_align_straightens_the_splayed_side_joints_then_hands_over_to_a_new_roll(
+    palm: Any,
+) -> None:
+    _, policy, obs = palm
+    episode = _episode(policy, obs)
+    splayed = {**episode.start, "MFJ4": -0.35, "RFJ4": 0.35, "mount_tilt": 0.0}
+    episode.enter(Phase.ALIGN, splayed)
+    old_palm = episode.palm
+    episode.t = 0.5 * CFG.align_time
+    half = policy.decide(episode, obs["observation"])
+    assert half.next_phase is None
+    assert -0.35 < half.targets["MFJ4"] < 0.0 < half.targets["RFJ4"] < 0.35
+    assert half.targets["MFJ3"] == splayed["MFJ3"] and half.targets["THJ5"] == splayed["THJ5"]
+    episode.t = CFG.align_time
+    done = policy.decide(episode, obs["observation"])
+    assert done.next_phase is Phase.ROLL and episode.palm is not old_palm
+    assert done.targets["MFJ4"] == 0.0 and done.targets["RFJ4"] == 0.0
 
 
 def test_roll_commands_the_palm_experts_tilt_and_stays_rolling(palm: Any) -> None:
@@ -230,6 +249,27 @@ def test_roll_pushes_with_a_finger_against_an_object_turned_about_the_palm_norma
     off.decide(quiet, obs["observation"])
     step_off = off.decide(quiet, turned)
     assert quiet.push is None and step_off.targets[pushed] == quiet.start[pushed]
+
+
+def test_roll_does_not_push_against_a_turned_object_that_lies_over_the_fingers(
+    palm: Any,
+) -> None:
+    env, policy, obs = palm
+    k = len(env.unwrapped.prior.tracked_corners)
+    turned = obs["observation"].copy()
+    corners = turned[: 3 * k].reshape(k, 3)
+    centre = corners.mean(axis=0)
+    c, s = math.cos(0.3), math.sin(0.3)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    _, palm_rot = policy.layout.palm_pose(obs["observation"])
+    beyond = palm_rot @ np.array([0.0, 0.0, 0.08])  # 8 cm toward the fingertips
+    turned[: 3 * k] = ((corners - centre) @ rot.T + centre + beyond).ravel()
+    episode = _episode(policy, obs)
+    policy.decide(episode, obs["observation"])
+    step = policy.decide(episode, turned)
+    assert episode.push is None
+    for f in ("FF", "MF", "RF", "LF"):
+        assert step.targets[f"{f}J3"] == pytest.approx(episode.start[f"{f}J3"] + episode.bend)
 
 
 @pytest.fixture(scope="module")
