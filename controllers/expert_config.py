@@ -42,12 +42,15 @@ class ExpertConfig:
             ends at hand z 10 cm, on the straight fingers (they reach to ~14.5 cm).
         plan_drop_spot: Whether the expert, when no drop spot is given, plans it from the
             roll that follows (:func:`controllers.drop_plan.plan_drop_spot`) instead of using
-            ``drop_spot``. Off by default: on the catalogue's one-face rolls after the drop
-            (cube, trapezoid, star, 0.5 kg, faces 1 and 3, 4 seeds) it scored 17/24 against
-            18/24 without (docs/notes/full_expert.md).
+            ``drop_spot``: the same spot before a roll toward the fingertips, the fingertip
+            end of ``drop_reach`` before one toward the wrist. On the catalogue's one-face rolls
+            after the drop (cube, trapezoid, star, 0.5 kg, faces 1 and 3, 4 seeds, with the
+            fingers aligned before the roll) 24/24 against 22/24 with the fixed spot
+            (docs/notes/full_expert.md).
         drop_reach: Hand-z interval (m) of the drop spots planned among: from ``drop_spot``'s
-            z, the nearest to the wrist the transport reaches, to 5 cm, about as far toward
-            the fingertips as the landing goes with the release slide toward the wrist.
+            z, the nearest to the wrist the transport reaches, to 3.5 cm. Aimed at 5 cm the
+            star landed on the knuckle line in 2 of 4 seeds and fell off sideways; aimed at
+            3.5 cm it landed on the palm (4 of 4) with room for the roll toward the wrist.
         drop_tilt: Largest palm tilt (rad, fingertips up) used during the transport to bring
             the falling object onto the drop spot; the object falls about 4 cm and 0.15 rad
             moves its landing about 6 mm toward the wrist. At 0.3 rad the star slid off toward
@@ -79,8 +82,8 @@ class ExpertConfig:
             (the transport itself lasts until the release test or its time-out).
         release_time: Duration (s) of the release (fingers straighten, hand slides).
         level_time: Duration (s) in which the palm levels again while the object settles.
-        align_time: Duration (s) in which the fingers' side joints straighten after the object
-            has settled on the palm (``ALIGN``).
+        align_time: Duration (s) in which the fingers' side joints straighten and the thumb
+            lies down after the object has settled on the palm (``ALIGN``).
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.
         settle_speed: The dropped object is settled on the palm below this estimated speed
@@ -95,8 +98,8 @@ class ExpertConfig:
     grasp_span: tuple[float, float] = (0.012, 0.065)
     held_gain: float = 0.1
     drop_spot: tuple[float, float] = (0.0, 0.02)
-    plan_drop_spot: bool = False
-    drop_reach: tuple[float, float] = (0.02, 0.05)
+    plan_drop_spot: bool = True
+    drop_reach: tuple[float, float] = (0.02, 0.035)
     drop_tilt: float = 0.15
     keep_tilt_deviation: float = math.radians(15.0)
     thumb_release: float = -1.0

@@ -12,8 +12,10 @@ machine over the :class:`Phase` members, in this order:
 2. ``APPROACH`` (the open pre-grasp above the planned pose), ``DESCEND``, ``CLOSE`` (the
    fingers close on the faces and the holding torques of eqs. 9-12 ramp up), ``LIFT``,
    ``TURN`` (180 degrees about the forearm, to palm-up).
-3. ``TRANSPORT`` -- eq. 9's desired centre of mass moves along a hand-frame path toward the
-   drop spot (:mod:`controllers.transport`), eq. 10 turns the face the object will land on
+3. ``TRANSPORT`` -- the drop spot is planned from the roll that follows
+   (:func:`controllers.drop_plan.plan_drop_spot`: nearer the fingertips before a roll toward
+   the wrist); eq. 9's desired centre of mass moves along a hand-frame path toward it
+   (:mod:`controllers.transport`), eq. 10 turns the face the object will land on
    toward the palm, and the palm tilts fingertips-up; the fingers release the object as soon
    as its predicted landing is within the config's ``drop_tolerance`` of the drop spot, or
    after the time-out.
@@ -25,7 +27,8 @@ machine over the :class:`Phase` members, in this order:
 6. ``ALIGN`` -- the middle and ring fingers' side joints J4, splayed apart by the grasp,
    return to straight, so that the straight fingers beyond the knuckles make one support
    again (splayed, they left a gap under the hand's middle into which an object rolled over
-   the knuckles sank and tumbled off sideways).
+   the knuckles sank and tumbled off sideways), and the thumb lies down flat in the palm
+   plane (raised, it touched an object rolled toward the wrist, which then counted as held).
 7. ``ROLL`` -- the palm expert's tilt each contact cycle
    (:class:`controllers.palm_policies.PalmExpert`), with the finger corrections
    (:mod:`controllers.finger_corrections`) until the object rests on the target face.
@@ -93,6 +96,8 @@ _ARM = {j: i for i, j in enumerate(ARM_JOINTS)}
 _FINGER_FLEXION = tuple(
     j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123"
 )
+#: The thumb's joints: laid flat in the palm plane (as PalmRoll-v0 starts) once the object rests.
+_THUMB = tuple(j for j in HAND_JOINTS if j.startswith("TH"))
 #: The four fingers' side joints J4 (the grasp splays the middle and ring fingers' apart).
 _SIDE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "4")
 
@@ -142,9 +147,9 @@ class ExpertEpisode:
         held_com: Hand-frame centre of mass of the held object (last grip step).
         held_rot: The held object's orientation in the palm frame (last grip step).
         drop_spot: Hand (x, z) of the drop spot (m): GraspRoll-v0's ``drop_spot`` argument,
-            else the config's, or, with ``config.plan_drop_spot``, planned at the first
+            else, with ``config.plan_drop_spot`` (the default), planned at the first
             ``TRANSPORT`` step from the roll that follows
-            (:func:`controllers.drop_plan.plan_drop_spot`).
+            (:func:`controllers.drop_plan.plan_drop_spot`), else the config's.
         drop_plan: That plan (None: the spot was given, or not planned yet).
         transport: The transport path, planned at the first ``TRANSPORT`` step.
         drop_tilt: Palm tilt (rad) of the transport (negative raises the fingertips).
@@ -517,9 +522,10 @@ class ExpertPolicy:
         return PhaseStep(target, Phase.ALIGN)
 
     def _align(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
-        """Bring the side joints J4 of the fingers back to straight over ``align_time`` while
-        the object rests on the palm; then the palm expert starts anew."""
-        goal = {**ep.start, **{j: 0.0 for j in _SIDE_JOINTS}}
+        """Bring the side joints J4 of the fingers back to straight and lay the thumb flat
+        (every thumb joint at 0, PalmRoll-v0's start) over ``align_time`` while the object
+        rests on the palm; then the palm expert starts anew."""
+        goal = {**ep.start, **{j: 0.0 for j in _SIDE_JOINTS + _THUMB}}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.align_time))
         if ep.t < self.config.align_time:
             return PhaseStep(target)

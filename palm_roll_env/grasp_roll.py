@@ -82,9 +82,9 @@ class GraspRollEnv(RollEnv):
     fixed ``side`` camera is at the palm-up hand's height and does not see the table);
     ``drop_spot`` is the hand (x, z) on the palm below which the expert releases the object,
     and None (the default) leaves the spot to the controller (``controllers.ExpertPolicy``
-    uses hand (0, 0.02 m), or, with ``ExpertConfig(plan_drop_spot=True)``, chooses it from the
-    roll that follows: nearer the wrist before a roll toward the fingertips, nearer the
-    fingertips before one toward the wrist); ``roll_direction`` must be None (the controller
+    chooses it from the roll that follows: hand (0, 0.02 m), the nearest to the wrist its
+    transport reaches, before a roll toward the fingertips, nearer the fingertips before one
+    toward the wrist; ``ExpertConfig(plan_drop_spot=False)`` keeps (0, 0.02 m) always); ``roll_direction`` must be None (the controller
     plans the roll once the object has landed).
     ``reward_type``, ``reward_gamma``, ``random_faces`` and the reset options of the face pair
     work as in PalmRoll-v0 (its Rewards and Goals sections); there is no ``"cycle"`` mode, whose

@@ -202,18 +202,19 @@ def test_align_straightens_the_splayed_side_joints_then_hands_over_to_a_new_roll
 ) -> None:
     _, policy, obs = palm
     episode = _episode(policy, obs)
-    splayed = {**episode.start, "MFJ4": -0.35, "RFJ4": 0.35, "mount_tilt": 0.0}
+    splayed = {**episode.start, "MFJ4": -0.35, "RFJ4": 0.35, "THJ4": 1.2, "mount_tilt": 0.0}
     episode.enter(Phase.ALIGN, splayed)
     old_palm = episode.palm
     episode.t = 0.5 * CFG.align_time
     half = policy.decide(episode, obs["observation"])
     assert half.next_phase is None
     assert -0.35 < half.targets["MFJ4"] < 0.0 < half.targets["RFJ4"] < 0.35
-    assert half.targets["MFJ3"] == splayed["MFJ3"] and half.targets["THJ5"] == splayed["THJ5"]
+    assert half.targets["MFJ3"] == splayed["MFJ3"] and half.targets["mount_tilt"] == 0.0
     episode.t = CFG.align_time
     done = policy.decide(episode, obs["observation"])
     assert done.next_phase is Phase.ROLL and episode.palm is not old_palm
     assert done.targets["MFJ4"] == 0.0 and done.targets["RFJ4"] == 0.0
+    assert all(done.targets[j] == 0.0 for j in FINGER_JOINTS["TH"])  # the thumb lies flat
 
 
 def test_roll_commands_the_palm_experts_tilt_and_stays_rolling(palm: Any) -> None:
@@ -293,6 +294,8 @@ def _transport_step(
     at_transport: Any, t: float, spot: tuple[float, float] | None = None, **config: Any
 ) -> tuple[ExpertEpisode, PhaseStep]:
     env, obs, episode = at_transport
+    if spot is not None:
+        config.setdefault("plan_drop_spot", False)  # a given spot, as GraspRoll's drop_spot
     policy = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(**config))
     state = copy.deepcopy(episode)
     state.t = t
@@ -332,13 +335,13 @@ def test_transport_releases_at_the_timeout_with_a_slide_toward_the_spot(at_trans
 def test_transport_plans_the_drop_spot_from_the_roll_that_follows(at_transport: Any) -> None:
     # Held to land on face 2: with face 2 the target nothing rolls and the default spot stays;
     # with face 1 the roll goes toward the wrist and the spot moves toward the fingertips.
-    default, _ = _transport_step(at_transport, 0.01)
-    assert default.drop_spot == CFG.drop_spot and default.drop_plan is None  # not planned
-    state, _ = _transport_step(at_transport, 0.01, plan_drop_spot=True)
+    fixed, _ = _transport_step(at_transport, 0.01, plan_drop_spot=False)
+    assert fixed.drop_spot == CFG.drop_spot and fixed.drop_plan is None  # not planned
+    state, _ = _transport_step(at_transport, 0.01)  # planned by default
     assert state.drop_spot == CFG.drop_spot and state.drop_plan is not None
     assert state.drop_plan.roll is None
     env, obs, episode = at_transport
-    policy = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(plan_drop_spot=True))
+    policy = ExpertPolicy(env, epsilon="impact")
     state = copy.deepcopy(episode)
     state.palm["target"] = 1
     state.t = 0.01
