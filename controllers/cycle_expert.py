@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any
 
@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.episode_batch import EpisodeBatch
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.palm_policies import RETRY_TIP_STEP, goal_face
 from controllers.palm_tilt import TiltMargins, kinetic_energy, tilt_for_next_cycle
@@ -40,7 +41,13 @@ from palm_roll_env.constants import GRAVITY
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.vision import PoseEstimator
 
-__all__ = ["CycleDecision", "CycleExpert", "CycleStart", "EstimatedState"]
+__all__ = [
+    "CycleDecision",
+    "CycleEpisode",
+    "CycleExpert",
+    "CycleStart",
+    "EstimatedState",
+]
 
 
 @dataclass(frozen=True)
@@ -78,6 +85,18 @@ class CycleDecision:
     face: int
     energy: float
     theta: float
+
+
+@dataclass
+class CycleEpisode:
+    """What the cycle expert keeps of one environment's episode: the target face, the face
+    whose cycle came last (None before the first decision), the restarts of rolls that fell
+    short and the decisions so far."""
+
+    target: int
+    face: int | None = None
+    restarts: int = 0
+    log: list[CycleDecision] = field(default_factory=list)
 
 
 class CycleExpert:
@@ -128,7 +147,7 @@ class CycleExpert:
         self._a0 = float(base.tilt_action(0.0)[0])
         self._slope = (float(base.tilt_action(0.1)[0]) - self._a0) / 0.1
         self.epsilons = self._epsilons(epsilon, epsilon_value)
-        self._memory: list[dict[str, Any] | None] = []
+        self._batch = EpisodeBatch(lambda _observation, goal: self.new_episode(goal))
 
     def _epsilons(
         self, epsilon: str | float, epsilon_value: float | Sequence[float] | None
@@ -169,36 +188,25 @@ class CycleExpert:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], None]:
         """Actions for one observation or a batch (leading axis)."""
-        obs = np.asarray(observation["observation"], dtype=np.float64)
-        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
-        single = obs.ndim == 1
-        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
-        n = len(obs)
-        if len(self._memory) != n:
-            self._memory = [None] * n
-        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
-        actions = np.empty((n, 1), dtype=np.float32)
-        for i in range(n):
-            if starts.reshape(-1)[i] or self._memory[i] is None:
-                self._memory[i] = self._new_episode(goals[i])
-            theta = self.decide(self._memory[i], obs[i]).theta
-            actions[i, 0] = min(max(self._a0 + theta * self._slope, -1.0), 1.0)
-        return (actions[0] if single else actions), None
+        return self._batch.actions(observation, episode_start, self._act, 1), None
+
+    def _act(self, episode: CycleEpisode, observation: NDArray[np.float64]) -> float:
+        theta = self.decide(episode, observation).theta
+        return min(max(self._a0 + theta * self._slope, -1.0), 1.0)
 
     def reset(self) -> None:
         """Forget every episode."""
-        self._memory = []
+        self._batch.reset()
 
     def episode_log(self, index: int = 0) -> list[CycleDecision]:
         """The decisions of environment ``index``'s episode."""
-        if index >= len(self._memory) or self._memory[index] is None:
-            return []
-        return list(self._memory[index]["log"])
+        episode = self._batch.episode(index)
+        return [] if episode is None else list(episode.log)
 
     # --- the decision ----------------------------------------------------------------------
-    def _new_episode(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
-        target = goal_face(self._orientations, desired_goal)
-        return {"target": target, "face": None, "restarts": 0, "log": []}
+    def new_episode(self, desired_goal: NDArray[np.float64]) -> CycleEpisode:
+        """The state of a new episode whose goal is ``desired_goal`` (its target face)."""
+        return CycleEpisode(target=goal_face(self._orientations, desired_goal))
 
     def estimate(self, observation: NDArray[np.float64]) -> EstimatedState:
         """The object's state from one cycle-mode observation vector (eq. 5 for the energy)."""
@@ -242,10 +250,10 @@ class CycleExpert:
         in_hand = palm.T @ rot
         return com, math.atan2(in_hand[2, 1], in_hand[1, 1]), rot
 
-    def decide(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> CycleDecision:
-        """The tilt for the cycle that starts with ``observation``, updating ``memory``."""
+    def decide(self, episode: CycleEpisode, observation: NDArray[np.float64]) -> CycleDecision:
+        """The tilt for the cycle that starts with ``observation``, updating ``episode``."""
         state = self.estimate(observation)
-        target, face = memory["target"], memory["face"]
+        target, face = episode.target, episode.face
         n = self.n_faces
         if face is not None and state.past_r1[face] > 0.0:
             face = (face + 1) % n
@@ -259,13 +267,13 @@ class CycleExpert:
             face, start = (face - 1) % n, CycleStart.BACKWARD
         else:
             if face is not None:
-                memory["restarts"] += 1
+                episode.restarts += 1
             face = state.resting_face
             start = CycleStart.DONE if face == target else CycleStart.FIRST
-        memory["face"] = face
-        theta = self._tilt(start, face, state.kinetic_energy, memory["restarts"], not memory["log"])
+        episode.face = face
+        theta = self._tilt(start, face, state.kinetic_energy, episode.restarts, not episode.log)
         decision = CycleDecision(start, face, state.kinetic_energy, theta)
-        memory["log"].append(decision)
+        episode.log.append(decision)
         return decision
 
     def _tilt(

@@ -71,7 +71,7 @@ from controllers.finger_corrections import (
 )
 from controllers.grasp import GraspPlan, NoGraspError, grasp_pairs, holding_torques, plan_grasp
 from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
-from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert
+from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert, TiltEpisode
 from controllers.palm_tilt import energy_after_cycle
 from controllers.transport import (
     TransportPath,
@@ -169,7 +169,7 @@ class ExpertEpisode:
     phase: Phase
     start: Joints
     goal: FloatArray
-    palm: dict[str, Any]
+    palm: TiltEpisode
     t: float = 0.0
     targets: Joints = field(default_factory=dict)
     table: CornerAverage = field(default_factory=CornerAverage)
@@ -541,18 +541,18 @@ class ExpertPolicy:
         target["mount_tilt"] = self.palm.tilt(palm, obs)
         if not self.corrections:
             return PhaseStep(target)
-        tracker = palm["tracker"]
-        if self._settled(ep, tracker, palm["target"]):
+        tracker = palm.tracker
+        if self._settled(ep, tracker, palm.target):
             # On the target face and still: the corrections are over. Bent or pushing fingers
             # would keep touching the object (it would count as held, never as resting).
             ep.bend = 0.0
             ep.push = None
             return PhaseStep(target)
-        log = palm["log"]
+        log = palm.log
         if log:
             _, event, theta = log[-1]
             face = event.landing_face
-            last = not event.first and not event.backward and face == palm["target"]
+            last = not event.first and not event.backward and face == palm.target
             # Overshoot: eqs. 1-3 at the stopping tilt still carry the object over the next
             # apex (E1 > 0). The bend answers the cycle under way: a restart or a new cycle
             # straightens the fingers again (bent, they wall the object in).
@@ -650,7 +650,7 @@ class ExpertPolicy:
             return -1, 0.0
         face = self._face_toward(rot, np.array([0.0, -1.0, 0.0]))  # rot: in the palm frame
         alpha = math.atan2(float(rot[2, 1]), float(rot[1, 1]))
-        target = self.prism.resting_orientation(int(episode.palm["target"]))
+        target = self.prism.resting_orientation(int(episode.palm.target))
         return face, math.remainder(alpha - target, 2.0 * math.pi)
 
     def keeps_tilt(self, episode: ExpertEpisode) -> bool:
@@ -664,7 +664,7 @@ class ExpertPolicy:
         object back onto the face before it, and the palm levels during the fall.
         """
         face, deviation = self.held_deviation(episode)
-        target = int(episode.palm["target"])
+        target = int(episode.palm.target)
         near = face in (target, (target + 1) % self.prism.n_faces)
         return near and deviation > self.config.keep_tilt_deviation
 
@@ -699,7 +699,7 @@ class ExpertPolicy:
         if self.plans_drop:
             landing_face, _ = self.held_deviation(ep)
             ep.drop_plan = plan_drop_spot(
-                self.prism, landing_face, int(ep.palm["target"]), self.drop_spot, cfg.drop_reach
+                self.prism, landing_face, int(ep.palm.target), self.drop_spot, cfg.drop_reach
             )
             ep.drop_spot = ep.drop_plan.spot
         goal = np.array([ep.drop_spot[0], com[1], ep.drop_spot[1]])
@@ -767,7 +767,7 @@ class ExpertPolicy:
         raised by the vision noise's own speed. Once settled it stays so until the palm
         expert logs another cycle (straightening the fingers may jostle the object a little).
         """
-        cycles = len(ep.palm["log"])
+        cycles = len(ep.palm.log)
         if ep.settled_at == cycles:
             return True  # stays over until the palm expert starts another cycle
         state = tracker.state

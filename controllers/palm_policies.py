@@ -19,14 +19,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
+from controllers.episode_batch import EpisodeBatch
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.epsilon_online import OnlineEpsilon, epsilon_sample
 from controllers.palm_tilt import (
@@ -40,7 +41,14 @@ from palm_roll_env.constants import GRAVITY, SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism import CycleGeometry
 from palm_roll_env.roll_plan import RollDirection, roll_plan
 
-__all__ = ["NaiveTilt", "PalmExpert", "TiltPolicy", "goal_face"]
+__all__ = [
+    "LoggedCycle",
+    "NaiveTilt",
+    "PalmExpert",
+    "TiltEpisode",
+    "TiltPolicy",
+    "goal_face",
+]
 
 #: The object counts as stopped (for restarting a roll that fell short) below this estimated
 #: speed (m/s), held for STALL_TIME (s).
@@ -84,6 +92,45 @@ def goal_face(orientations: NDArray[np.float64], desired_goal: NDArray[np.float6
     return int(np.argmin(np.abs(np.angle(np.exp(1j * (orientations - angle))))))
 
 
+class LoggedCycle(NamedTuple):
+    """One cycle of an episode's log: the object's estimated kinetic energy when the cycle
+    started (J), the tracker's event and the palm tilt chosen for it (rad)."""
+
+    energy: float
+    event: CycleEvent
+    tilt: float
+
+
+@dataclass
+class TiltEpisode:
+    """What a palm policy keeps of one environment's episode.
+
+    Attributes:
+        tracker: The contact-cycle tracker of the object's pose estimates.
+        target: The face the object must come to rest on.
+        epsilon: The episode's online epsilon estimator (None: the policy's fixed epsilons).
+        direction: +1 rolling toward the fingertips, -1 toward the wrist; None until the
+            first observation is planned.
+        theta: The palm tilt commanded now (rad).
+        stalled: How long (s) the object has seemed at rest off the target.
+        restarts: How often a roll that fell short was tipped again.
+        log: The cycles so far.
+        landing_tilt: The palm's tilt (rad) when the present cycle's face landed; None before
+            it landed, inf when the palm left the cycle's tilt during the lift (no epsilon
+            sample then).
+    """
+
+    tracker: CycleTracker
+    target: int
+    epsilon: OnlineEpsilon | None
+    direction: int | None = None
+    theta: float = 0.0
+    stalled: float = 0.0
+    restarts: int = 0
+    log: list[LoggedCycle] = field(default_factory=list)
+    landing_tilt: float | None = None
+
+
 class TiltPolicy:
     """Base of the palm policies: one palm tilt per contact cycle, through the env's actions.
 
@@ -109,10 +156,7 @@ class TiltPolicy:
         self._slope /= 0.1
         #: How fast the palm turns (rad/s): the env's rate limit of the tilt (its action).
         self.tilt_rate = float(getattr(base, "max_tilt_rate", 0.0))
-        self._single_action = self._a0.shape == (1,)
-        self._a0_item = float(self._a0[0]) if self._single_action else 0.0
-        self._slope_item = float(self._slope[0]) if self._single_action else 0.0
-        self._memory: list[dict[str, Any] | None] = []
+        self._batch = EpisodeBatch(lambda _observation, goal: self.new_episode(goal))
         #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
         self.roll_back = False
         self._geometries = [self.prism.cycle_geometry(f) for f in range(self.n_faces)]
@@ -129,76 +173,42 @@ class TiltPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], None]:
         """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
-        obs = observation["observation"]
-        observation["desired_goal"]  # read, as below, though a running episode keeps its goal
-        if (
-            type(obs) is np.ndarray
-            and obs.ndim == 1
-            and obs.dtype == np.float64
-            and len(self._memory) == 1
-            and self._memory[0] is not None
-            and (episode_start is None or not np.asarray(episode_start, bool).reshape(-1)[0])
-        ):
-            # One observation of an episode under way: the general path below, without its
-            # array bookkeeping (same checks of episode_start, same arithmetic).
-            return self._action(self.tilt(self._memory[0], obs)), None
-        obs = np.asarray(obs, dtype=np.float64)
-        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
-        single = obs.ndim == 1
-        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
-        n = len(obs)
-        if len(self._memory) != n:
-            self._memory = [None] * n
-        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
-        actions = np.empty((n, len(self._a0)), dtype=np.float32)
-        for i in range(n):
-            if starts.reshape(-1)[i] or self._memory[i] is None:
-                self._memory[i] = self.new_episode(goals[i])
-            theta = self.tilt(self._memory[i], obs[i])
-            actions[i] = np.clip(self._a0 + theta * self._slope, -1.0, 1.0)
-        return (actions[0] if single else actions), None
+        actions = self._batch.actions(observation, episode_start, self._act, len(self._a0))
+        return actions, None
 
-    def _action(self, theta: float) -> NDArray[np.float32]:
-        """``np.clip(a0 + theta * slope, -1, 1)`` as float32, for one environment."""
-        if self._single_action:
-            # The same two roundings as NumPy's elementwise multiply and add; NaN stays NaN.
-            x = self._a0_item + theta * self._slope_item
-            x = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
-            return np.array([x], dtype=np.float32)
-        return np.clip(self._a0 + theta * self._slope, -1.0, 1.0).astype(np.float32)
+    def _act(self, episode: TiltEpisode, observation: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The action of one environment: the tilt of :meth:`tilt` through the env's mapping."""
+        return np.clip(self._a0 + self.tilt(episode, observation) * self._slope, -1.0, 1.0)
 
     def reset(self) -> None:
         """Forget every episode (the next predict starts afresh)."""
-        self._memory = []
+        self._batch.reset()
 
-    def episode_log(self, index: int = 0) -> list[tuple[float, CycleEvent, float]]:
+    def episode(self, index: int = 0) -> TiltEpisode | None:
+        """The state of environment ``index``'s episode (None before its first step)."""
+        return self._batch.episode(index)
+
+    def episode_log(self, index: int = 0) -> list[LoggedCycle]:
         """The cycles of environment ``index``'s episode: (estimated energy, event, tilt)."""
-        if index >= len(self._memory) or self._memory[index] is None:
-            return []
-        return list(self._memory[index]["log"])
+        episode = self._batch.episode(index)
+        return [] if episode is None else list(episode.log)
 
-    # --- per-episode memory ----------------------------------------------------------------
-    def new_episode(self, desired_goal: NDArray[np.float64]) -> dict[str, Any]:
-        """The memory of a new episode whose goal is ``desired_goal`` (its target face)."""
-        return {
-            "tracker": CycleTracker(self.prior, self.dt, self.velocity_window),
-            "target": goal_face(self._orientations, desired_goal),
-            "direction": None,
-            "theta": 0.0,
-            "stalled": 0.0,
-            "restarts": 0,
-            "log": [],
-            "epsilon": self._episode_epsilon(),
-            "landing_tilt": None,
-        }
+    # --- per-episode state -----------------------------------------------------------------
+    def new_episode(self, desired_goal: NDArray[np.float64]) -> TiltEpisode:
+        """The state of a new episode whose goal is ``desired_goal`` (its target face)."""
+        return TiltEpisode(
+            tracker=CycleTracker(self.prior, self.dt, self.velocity_window),
+            target=goal_face(self._orientations, desired_goal),
+            epsilon=self._episode_epsilon(),
+        )
 
     def _episode_epsilon(self) -> OnlineEpsilon | None:
         """The episode's online epsilon estimator; None for a policy with fixed epsilons."""
         return None
 
-    def epsilon_estimate(self, memory: dict[str, Any], face: int) -> float:
-        """The epsilon (eq. 2) the episode of ``memory`` uses now for landing face ``face``."""
-        online: OnlineEpsilon | None = memory["epsilon"]
+    def epsilon_estimate(self, episode: TiltEpisode, face: int) -> float:
+        """The epsilon (eq. 2) ``episode`` uses now for landing face ``face``."""
+        online: OnlineEpsilon | None = episode.epsilon
         return self.epsilons[face] if online is None else online.epsilon(face)
 
     def roll_direction(
@@ -277,35 +287,35 @@ class TiltPolicy:
             return g
         return CycleGeometry(d0=g.d1, d1=g.d0, phi0=g.phi1, phi1=g.phi0)
 
-    def tilt(self, memory: dict[str, Any], observation: NDArray[np.float64]) -> float:
-        """The palm tilt (rad) for one observation vector, updating the episode's ``memory``."""
-        tracker: CycleTracker = memory["tracker"]
+    def tilt(self, episode: TiltEpisode, observation: NDArray[np.float64]) -> float:
+        """The palm tilt (rad) for one observation vector, updating ``episode``."""
+        tracker: CycleTracker = episode.tracker
         event = tracker.update(observation)
         state = tracker.state
         assert state is not None  # update() always sets it
-        target = memory["target"]
-        if memory["direction"] is None:
+        target = episode.target
+        if episode.direction is None:
             # The first observation: the plan, from the face the object is seen resting on.
             spot = self.observed_spot(tracker, observation)
-            memory["direction"] = self.roll_direction(state.resting_face, target, spot)
-            if memory["direction"] < 0:
+            episode.direction = self.roll_direction(state.resting_face, target, spot)
+            if episode.direction < 0:
                 event = tracker.restart(backward=True)
         # Done once the tracker is on the target face and the object rests on it; an object
         # that stopped short elsewhere (the tracker ran ahead of it) is tipped again.
         done = tracker.base_face == target and state.resting_face == target
-        if event is None and memory["landing_tilt"] is None and memory["log"]:
-            under_way = memory["log"][-1][1]
+        if event is None and episode.landing_tilt is None and episode.log:
+            under_way = episode.log[-1][1]
             if not under_way.first and state.resting_face == under_way.landing_face:
-                memory["landing_tilt"] = state.palm_tilt
+                episode.landing_tilt = state.palm_tilt
         if event is None and not done:
             v0, v1, v2 = state.velocity.tolist()
             speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
             still = speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
-            memory["stalled"] = memory["stalled"] + self.dt if still else 0.0
-            if memory["stalled"] >= STALL_TIME and state.resting_face != target:
-                memory["stalled"] = 0.0
-                memory["restarts"] += 1
-                direction = memory["direction"]
+            episode.stalled = episode.stalled + self.dt if still else 0.0
+            if episode.stalled >= STALL_TIME and state.resting_face != target:
+                episode.stalled = 0.0
+                episode.restarts += 1
+                direction = episode.direction
                 if self.roll_back:
                     # From where it rests now; one face past the target, back the other way.
                     past = state.resting_face == (target + direction) % self.n_faces
@@ -315,10 +325,10 @@ class TiltPolicy:
                         self.observed_spot(tracker, observation),
                         prefer=-direction if past else direction,
                     )
-                    memory["direction"] = direction
+                    episode.direction = direction
                 event = tracker.restart(backward=direction < 0)
-        if event is None and not done and memory["log"] and tracker.noise_free:
-            _, under_way, theta = memory["log"][-1]
+        if event is None and not done and episode.log and tracker.noise_free:
+            _, under_way, theta = episode.log[-1]
             sign = -1 if under_way.backward else 1
             face = under_way.landing_face
             if (
@@ -330,32 +340,32 @@ class TiltPolicy:
                     else self.anticipates(face, sign)
                 )
             ):
-                memory["theta"] = self._tipping_tilt(state, under_way, theta)
-                if memory["theta"] != theta:
-                    memory["landing_tilt"] = math.inf  # no sample: the lift left the tilt
+                episode.theta = self._tipping_tilt(state, under_way, theta)
+                if episode.theta != theta:
+                    episode.landing_tilt = math.inf  # no sample: the lift left the tilt
         if event is not None:
-            self._learn(memory, event, state.resting_face)
+            self._learn(episode, event, state.resting_face)
             direction = -1 if event.backward else 1
             if event.first and event.landing_face == target:
-                memory["theta"] = 0.0  # already resting on the target
+                episode.theta = 0.0  # already resting on the target
             elif (
                 self.roll_back
                 and not event.first
                 and event.landing_face == (target + direction) % self.n_faces
             ):
-                memory["theta"] = 0.0  # past the target: a flat palm brakes the most
+                episode.theta = 0.0  # past the target: a flat palm brakes the most
             else:
-                memory["theta"] = direction * self._cycle_tilt(
+                episode.theta = direction * self._cycle_tilt(
                     event,
                     target,
                     direction * state.palm_tilt,
-                    memory["restarts"],
-                    self.epsilon_estimate(memory, event.landing_face),
+                    episode.restarts,
+                    self.epsilon_estimate(episode, event.landing_face),
                     tracker.noise_free,
                 )
-            memory["log"].append((state.kinetic_energy, event, memory["theta"]))
-            memory["landing_tilt"] = None
-        return memory["theta"]
+            episode.log.append(LoggedCycle(state.kinetic_energy, event, episode.theta))
+            episode.landing_tilt = None
+        return episode.theta
 
     def flicks(self, face: int, direction: int, target: int) -> bool:
         """Whether tipping off ``face`` counts on the palm's own turn (PalmExpert's choice)."""
@@ -395,7 +405,7 @@ class TiltPolicy:
         needed = max(math.asin(min(lift, 1.0)) - g.phi1 - psi, 0.0)
         return sign * min(needed, sign * theta)
 
-    def _learn(self, memory: dict[str, Any], event: CycleEvent, resting_face: int) -> None:
+    def _learn(self, episode: TiltEpisode, event: CycleEvent, resting_face: int) -> None:
         """Feed the online epsilon the cycle that ``event`` ends (see controllers.epsilon_online).
 
         A cycle under way that landed (not a first cycle) is followed by ``event``: the next
@@ -405,13 +415,13 @@ class TiltPolicy:
         face landed, was within LANDING_TILT_TOLERANCE of it (after a steep first tip the
         palm is still coming down when the object lands).
         """
-        online: OnlineEpsilon | None = memory["epsilon"]
-        if online is None or not memory["log"]:
+        online: OnlineEpsilon | None = episode.epsilon
+        if online is None or not episode.log:
             return
-        _, previous, theta = memory["log"][-1]
+        _, previous, theta = episode.log[-1]
         if previous.first or (previous.backward != event.backward and not event.first):
             return
-        landed = memory["landing_tilt"]
+        landed = episode.landing_tilt
         if landed is None or abs(landed - theta) > LANDING_TILT_TOLERANCE:
             return  # the palm had not reached the cycle's tilt when the face landed
         face = previous.landing_face

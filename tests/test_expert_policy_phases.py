@@ -343,7 +343,7 @@ def test_transport_plans_the_drop_spot_from_the_roll_that_follows(at_transport: 
     env, obs, episode = at_transport
     policy = ExpertPolicy(env, epsilon="impact")
     state = copy.deepcopy(episode)
-    state.palm["target"] = 1
+    state.palm.target = 1
     state.t = 0.01
     policy.decide(state, obs["observation"])
     assert state.drop_plan is not None and state.drop_plan.roll is not None

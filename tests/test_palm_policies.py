@@ -74,9 +74,9 @@ def test_predict_takes_batches_and_forgets_an_episode_at_episode_start() -> None
     batch = {key: np.stack([value, value]) for key, value in obs.items()}
     actions, state = policy.predict(batch, episode_start=np.array([True, True]))
     assert actions.shape == (2, 1) and actions.dtype == np.float32 and state is None
-    first = policy._memory[0]
+    first = policy.episode(0)
     policy.predict(batch, episode_start=np.array([False, True]))
-    assert policy._memory[0] is first and policy._memory[1] is not first
+    assert policy.episode(0) is first and policy.episode(1) is not first
     single, _ = policy.predict(obs, episode_start=np.array([True]))
     assert single.shape == (1,)
 
@@ -316,7 +316,9 @@ def test_the_online_expert_refines_its_epsilon_from_the_cycles_it_sees() -> None
     env = gym.make("PalmRoll-v0", prism="cube", initial_face=0, target_face=3)
     policy = PalmExpert(env)
     info = _episode(env, policy, seed=0)
-    online = policy._memory[0]["epsilon"]
+    episode = policy.episode(0)
+    assert episode is not None
+    online = episode.epsilon
     assert online.factors  # at least one landing was learned from
     assert info["is_success"]
     prior = PalmExpert(env).epsilons[0]

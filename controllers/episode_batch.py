@@ -1,0 +1,73 @@
+"""The scripted policies' episodes, one per environment of a batch, for SB3's ``predict``.
+
+stable-baselines3 calls ``predict(observation, state, episode_start, deterministic)`` with one
+observation or a batch of them (a leading axis, one row per environment of a ``VecEnv``) and
+flags in ``episode_start`` the environments whose episode has just begun. A scripted policy
+keeps one episode state per environment: :class:`EpisodeBatch` holds them, starts a new one
+where an episode starts (or the batch changes size) and turns each row into its action.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Generic, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["EpisodeBatch"]
+
+E = TypeVar("E")
+FloatArray = NDArray[np.float64]
+
+
+class EpisodeBatch(Generic[E]):
+    """One episode state per environment of a batch.
+
+    Args:
+        start: The state of a new episode from its first observation vector and its
+            ``desired_goal``.
+    """
+
+    def __init__(self, start: Callable[[FloatArray, FloatArray], E]) -> None:
+        self._start = start
+        self._episodes: list[E | None] = []
+
+    def actions(
+        self,
+        observation: Mapping[str, ArrayLike],
+        episode_start: ArrayLike | None,
+        act: Callable[[E, FloatArray], ArrayLike],
+        width: int,
+    ) -> NDArray[np.float32]:
+        """The actions (``width`` each) of one observation or a batch, as SB3 policies give them.
+
+        ``act(episode, observation_vector)`` gives one environment's action and updates its
+        episode. A single observation gives a single action, a batch a batch.
+        """
+        obs = np.asarray(observation["observation"], dtype=np.float64)
+        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
+        single = obs.ndim == 1
+        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
+        n = len(obs)
+        if len(self._episodes) != n:
+            self._episodes = [None] * n
+        if episode_start is None:
+            starts = np.zeros(n, bool)
+        else:
+            starts = np.asarray(episode_start, bool).reshape(-1)
+        actions = np.empty((n, width), dtype=np.float32)
+        for i in range(n):
+            episode = self._episodes[i]
+            if starts[i] or episode is None:
+                episode = self._episodes[i] = self._start(obs[i], goals[i])
+            actions[i] = act(episode, obs[i])
+        return actions[0] if single else actions
+
+    def episode(self, index: int = 0) -> E | None:
+        """The state of environment ``index``'s episode (None before its first step)."""
+        return self._episodes[index] if index < len(self._episodes) else None
+
+    def reset(self) -> None:
+        """Forget every episode (the next call starts afresh)."""
+        self._episodes = []
