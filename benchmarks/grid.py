@@ -420,22 +420,18 @@ def palm_grid(
     PalmRoll-v0 from each case's initial face; 7 cases x 3 masses = 21 configurations per
     controller.
     """
-    grids = [
-        product_grid(
-            controllers,
-            prisms=[prism],
-            faces=[n_roll],
-            masses=PALM_MASSES,
-            frictions=[friction],
-            noise=[0.0],
-            seeds=seeds,
-            initial_face=initial,
-            max_episode_steps=max_episode_steps,
-        )
+    cases = (
+        {
+            "prisms": [prism],
+            "faces": [n_roll],
+            "masses": PALM_MASSES,
+            "frictions": [friction],
+            "noise": [0.0],
+            "initial_face": initial,
+        }
         for prism, n_roll, friction, initial in PALM_CASES
-    ]
-    cells = tuple(cell for grid in grids for cell in grid.cells)
-    return Grid(cells, grids[0].seeds)
+    )
+    return _joined(controllers, cases, seeds, max_episode_steps)
 
 
 #: (prism, initial face) of the comparison grid, each rolled two faces (the trapezoid from a
@@ -456,22 +452,32 @@ def comparison_grid(
     """The README's comparison on PalmRoll-v0: controllers x vision noise {0, 2, 5, 8 mm} x
     mass {0.1, 0.5, 1.0 kg} x friction {1.0, 1.5} x shape {cube, trapezoid, star}, two faces.
     """
-    grids = [
-        product_grid(
-            controllers,
-            prisms=[prism],
-            faces=[2],
-            masses=COMPARISON_MASSES,
-            frictions=COMPARISON_FRICTIONS,
-            noise=COMPARISON_NOISE,
-            seeds=seeds,
-            initial_face=initial,
-            max_episode_steps=max_episode_steps,
-        )
+    cases = (
+        {
+            "prisms": [prism],
+            "faces": [2],
+            "masses": COMPARISON_MASSES,
+            "frictions": COMPARISON_FRICTIONS,
+            "noise": COMPARISON_NOISE,
+            "initial_face": initial,
+        }
         for prism, initial in COMPARISON_SHAPES
+    )
+    return _joined(controllers, cases, seeds, max_episode_steps)
+
+
+def _joined(
+    controllers: Sequence[str],
+    cases: Iterable[Mapping[str, Any]],
+    seeds: int | Iterable[int],
+    max_episode_steps: int | None,
+) -> Grid:
+    """The cells of :func:`product_grid` for each case's axes, one grid after the other."""
+    grids = [
+        product_grid(controllers, seeds=seeds, max_episode_steps=max_episode_steps, **case)
+        for case in cases
     ]
-    cells = tuple(cell for grid in grids for cell in grid.cells)
-    return Grid(cells, grids[0].seeds)
+    return Grid(tuple(cell for grid in grids for cell in grid.cells), grids[0].seeds)
 
 
 #: The generalization preset's default family seed and size (prisms of
