@@ -61,6 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.drop_plan import DropPlan, plan_drop_spot
+from controllers.episode_batch import EpisodeBatch
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
     PUSH_ANGLE,
@@ -277,7 +278,7 @@ class ExpertPolicy:
         self.palm = PalmExpert(env, epsilon=epsilon)
         self.grip_force = grip_force
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
-        self._episodes: list[ExpertEpisode | None] = []
+        self._batch = EpisodeBatch(self.new_episode)
         spot = getattr(base, "drop_spot", None)
         #: The drop spot given (GraspRoll-v0's ``drop_spot``), else the config's default.
         self.drop_spot: tuple[float, float] = tuple(config.drop_spot if spot is None else spot)
@@ -317,33 +318,18 @@ class ExpertPolicy:
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], None]:
         """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
-        obs = np.asarray(observation["observation"], dtype=np.float64)
-        goals = np.asarray(observation["desired_goal"], dtype=np.float64)
-        single = obs.ndim == 1
-        obs, goals = np.atleast_2d(obs), np.atleast_2d(goals)
-        n = len(obs)
-        if len(self._episodes) != n:
-            self._episodes = [None] * n
-        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
-        width = 1 if self._tilt_only else len(self.kin.ctrl_mid)
-        actions = np.empty((n, width), dtype=np.float32)
-        for i in range(n):
-            episode = self._episodes[i]
-            if starts.reshape(-1)[i] or episode is None:
-                episode = self._episodes[i] = self.new_episode(obs[i], goals[i])
-            if self._tilt_only:
-                actions[i] = self._tilt_act(episode, obs[i])
-            else:
-                actions[i] = self._act(episode, obs[i])
-        return (actions[0] if single else actions), None
+        if self._tilt_only:
+            return self._batch.actions(observation, episode_start, self._tilt_act, 1), None
+        width = len(self.kin.ctrl_mid)
+        return self._batch.actions(observation, episode_start, self._act, width), None
 
     def reset(self) -> None:
         """Forget every episode."""
-        self._episodes = []
+        self._batch.reset()
 
     def episode(self, index: int = 0) -> ExpertEpisode | None:
         """The state of the episode of environment ``index`` (None before its first step)."""
-        return self._episodes[index] if index < len(self._episodes) else None
+        return self._batch.episode(index)
 
     def phase(self, index: int = 0) -> Phase | None:
         """The present phase of environment ``index`` (None before its first step)."""
