@@ -24,7 +24,7 @@ It follows stable-baselines3's ``predict`` contract on single or batched observa
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any
@@ -33,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.episode_batch import EpisodeBatch
+from controllers.episode_batch import EpisodePolicy
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.palm_policies import RETRY_TIP_STEP, goal_face
 from controllers.palm_tilt import TiltMargins, kinetic_energy, tilt_for_next_cycle
@@ -99,7 +99,7 @@ class CycleEpisode:
     log: list[CycleDecision] = field(default_factory=list)
 
 
-class CycleExpert:
+class CycleExpert(EpisodePolicy[CycleEpisode]):
     """The paper's palm controller (Section IV) choosing one tilt per cycle-mode action.
 
     Args:
@@ -123,6 +123,7 @@ class CycleExpert:
         margins: TiltMargins | None = None,
         first_tilt: float | None = None,
     ) -> None:
+        super().__init__()
         base = env.unwrapped
         if getattr(base, "action_mode", None) != "cycle":
             raise ValueError(
@@ -147,7 +148,6 @@ class CycleExpert:
         self._a0 = float(base.tilt_action(0.0)[0])
         self._slope = (float(base.tilt_action(0.1)[0]) - self._a0) / 0.1
         self.epsilons = self._epsilons(epsilon, epsilon_value)
-        self._batch = EpisodeBatch(lambda _observation, goal: self.new_episode(goal))
 
     def _epsilons(
         self, epsilon: str | float, epsilon_value: float | Sequence[float] | None
@@ -179,24 +179,15 @@ class CycleExpert:
             return [impact_epsilon(prism.mass, inertia, f.r0, f.r1, x) for f in prism.faces]
         return [resolve_epsilon(epsilon)] * n
 
-    # --- the SB3 contract ------------------------------------------------------------------
-    def predict(
-        self,
-        observation: Mapping[str, NDArray[np.float64]],
-        state: Any = None,
-        episode_start: NDArray[np.bool_] | None = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], None]:
-        """Actions for one observation or a batch (leading axis)."""
-        return self._batch.actions(observation, episode_start, self._act, 1), None
+    # --- the SB3 contract (EpisodePolicy) -------------------------------------------------
+    def _start_episode(
+        self, observation: NDArray[np.float64], desired_goal: NDArray[np.float64]
+    ) -> CycleEpisode:
+        return self.new_episode(desired_goal)
 
     def _act(self, episode: CycleEpisode, observation: NDArray[np.float64]) -> float:
         theta = self.decide(episode, observation).theta
         return min(max(self._a0 + theta * self._slope, -1.0), 1.0)
-
-    def reset(self) -> None:
-        """Forget every episode."""
-        self._batch.reset()
 
     def episode_log(self, index: int = 0) -> list[CycleDecision]:
         """The decisions of environment ``index``'s episode."""

@@ -4,18 +4,20 @@ stable-baselines3 calls ``predict(observation, state, episode_start, determinist
 observation or a batch of them (a leading axis, one row per environment of a ``VecEnv``) and
 flags in ``episode_start`` the environments whose episode has just begun. A scripted policy
 keeps one episode state per environment: :class:`EpisodeBatch` holds them, starts a new one
-where an episode starts (or the batch changes size) and turns each row into its action.
+where an episode starts (or the batch changes size) and turns each row into its action;
+:class:`EpisodePolicy` is the base of the scripted experts that gives them ``predict``,
+``reset`` and ``episode`` on top of it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["EpisodeBatch"]
+__all__ = ["EpisodeBatch", "EpisodePolicy"]
 
 E = TypeVar("E")
 FloatArray = NDArray[np.float64]
@@ -71,3 +73,46 @@ class EpisodeBatch(Generic[E]):
     def reset(self) -> None:
         """Forget every episode (the next call starts afresh)."""
         self._episodes = []
+
+
+class EpisodePolicy(Generic[E]):
+    """Base of the scripted experts: stable-baselines3's policy contract over an
+    :class:`EpisodeBatch`.
+
+    A subclass calls ``super().__init__()`` and says how an episode starts
+    (:meth:`_start_episode`), what it does at each observation (:meth:`_act`) and how wide
+    its action is (:attr:`_action_width`).
+    """
+
+    #: Entries of one action.
+    _action_width: int = 1
+
+    def __init__(self) -> None:
+        self._batch: EpisodeBatch[E] = EpisodeBatch(self._start_episode)
+
+    def predict(
+        self,
+        observation: Mapping[str, ArrayLike],
+        state: Any = None,
+        episode_start: ArrayLike | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], None]:
+        """Actions for one observation or a batch (leading axis), as SB3 policies give them;
+        a scripted policy has no recurrent state and is deterministic."""
+        return self._batch.actions(observation, episode_start, self._act, self._action_width), None
+
+    def reset(self) -> None:
+        """Forget every episode (the next predict starts afresh)."""
+        self._batch.reset()
+
+    def episode(self, index: int = 0) -> E | None:
+        """The state of environment ``index``'s episode (None before its first step)."""
+        return self._batch.episode(index)
+
+    def _start_episode(self, observation: FloatArray, desired_goal: FloatArray) -> E:
+        """The state of a new episode from its first observation vector and goal."""
+        raise NotImplementedError
+
+    def _act(self, episode: E, observation: FloatArray) -> ArrayLike:
+        """One environment's action for ``observation``, updating ``episode``."""
+        raise NotImplementedError

@@ -61,7 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.drop_plan import DropPlan, plan_drop_spot
-from controllers.episode_batch import EpisodeBatch
+from controllers.episode_batch import EpisodePolicy
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
     PUSH_ANGLE,
@@ -228,7 +228,7 @@ def _blend(a: Mapping[str, float], b: Mapping[str, float], s: float) -> Joints:
     return {k: a[k] + s * (b.get(k, a[k]) - a[k]) for k in a}
 
 
-class ExpertPolicy:
+class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
     """Grasp, turn, drop and roll: the paper's expert over all phases.
 
     Args:
@@ -265,6 +265,7 @@ class ExpertPolicy:
         grip_force: float = 12.0,
         config: ExpertConfig = DEFAULT_EXPERT_CONFIG,
     ) -> None:
+        super().__init__()
         base = env.unwrapped
         self.config = config
         self.prior = base.prior
@@ -278,7 +279,6 @@ class ExpertPolicy:
         self.palm = PalmExpert(env, epsilon=epsilon)
         self.grip_force = grip_force
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
-        self._batch = EpisodeBatch(self.new_episode)
         spot = getattr(base, "drop_spot", None)
         #: The drop spot given (GraspRoll-v0's ``drop_spot``), else the config's default.
         self.drop_spot: tuple[float, float] = tuple(config.drop_spot if spot is None else spot)
@@ -294,6 +294,7 @@ class ExpertPolicy:
             )
         #: Tilt mode: the one-number action of ``env.unwrapped.tilt_action``; roll only.
         self._tilt_only = shape == (1,)
+        self._action_width = shape[0]
         self._tilt_action = base.tilt_action if self._tilt_only else None
         self._handlers: dict[Phase, Callable[[ExpertEpisode, FloatArray], PhaseStep]] = {
             Phase.YAW: self._yaw,
@@ -309,27 +310,13 @@ class ExpertPolicy:
             Phase.ROLL: self._roll,
         }
 
-    # --- the SB3 contract ------------------------------------------------------------------
-    def predict(
-        self,
-        observation: Mapping[str, NDArray[np.float64]],
-        state: Any = None,
-        episode_start: NDArray[np.bool_] | None = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], None]:
-        """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
-        if self._tilt_only:
-            return self._batch.actions(observation, episode_start, self._tilt_act, 1), None
-        width = len(self.kin.ctrl_mid)
-        return self._batch.actions(observation, episode_start, self._act, width), None
+    # --- the SB3 contract (EpisodePolicy) -------------------------------------------------
+    def _start_episode(self, observation: FloatArray, desired_goal: FloatArray) -> ExpertEpisode:
+        return self.new_episode(observation, desired_goal)
 
-    def reset(self) -> None:
-        """Forget every episode."""
-        self._batch.reset()
-
-    def episode(self, index: int = 0) -> ExpertEpisode | None:
-        """The state of the episode of environment ``index`` (None before its first step)."""
-        return self._batch.episode(index)
+    def _act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
+        """One environment's action: every actuator's target, or the tilt alone in tilt mode."""
+        return self._tilt_act(episode, obs) if self._tilt_only else self._full_act(episode, obs)
 
     def phase(self, index: int = 0) -> Phase | None:
         """The present phase of environment ``index`` (None before its first step)."""
@@ -375,7 +362,7 @@ class ExpertPolicy:
         """
         return self._handlers[episode.phase](episode, observation)
 
-    def _act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
+    def _full_act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
         episode.t += self.dt
         step = self.decide(episode, obs)
         if step.next_phase is not None:

@@ -18,7 +18,7 @@ the observed spot.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
-from controllers.episode_batch import EpisodeBatch
+from controllers.episode_batch import EpisodePolicy
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.epsilon_online import OnlineEpsilon, epsilon_sample
 from controllers.palm_tilt import (
@@ -131,7 +131,7 @@ class TiltEpisode:
     landing_tilt: float | None = None
 
 
-class TiltPolicy:
+class TiltPolicy(EpisodePolicy[TiltEpisode]):
     """Base of the palm policies: one palm tilt per contact cycle, through the env's actions.
 
     Args:
@@ -140,6 +140,7 @@ class TiltPolicy:
     """
 
     def __init__(self, env: gym.Env[Any, Any], velocity_window: int = 15) -> None:
+        super().__init__()
         base = env.unwrapped
         self.prior = base.prior
         self.prism = self.prior.prism
@@ -154,9 +155,9 @@ class TiltPolicy:
         self._a0 = np.asarray(base.tilt_action(0.0), dtype=np.float64)
         self._slope = np.asarray(base.tilt_action(0.1), dtype=np.float64) - self._a0
         self._slope /= 0.1
+        self._action_width = len(self._a0)
         #: How fast the palm turns (rad/s): the env's rate limit of the tilt (its action).
         self.tilt_rate = float(getattr(base, "max_tilt_rate", 0.0))
-        self._batch = EpisodeBatch(lambda _observation, goal: self.new_episode(goal))
         #: Stop an object that rolls past the target and roll it back (PalmExpert's choice).
         self.roll_back = False
         self._geometries = [self.prism.cycle_geometry(f) for f in range(self.n_faces)]
@@ -164,29 +165,15 @@ class TiltPolicy:
         #: Fixed epsilon of each landing face (PalmExpert sets it; unused by NaiveTilt).
         self.epsilons = [0.0] * self.n_faces
 
-    # --- the SB3 contract ------------------------------------------------------------------
-    def predict(
-        self,
-        observation: Mapping[str, NDArray[np.float64]],
-        state: Any = None,
-        episode_start: NDArray[np.bool_] | None = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], None]:
-        """Actions for one observation or a batch (leading axis), as SB3 policies give them."""
-        actions = self._batch.actions(observation, episode_start, self._act, len(self._a0))
-        return actions, None
+    # --- the SB3 contract (EpisodePolicy) -------------------------------------------------
+    def _start_episode(
+        self, observation: NDArray[np.float64], desired_goal: NDArray[np.float64]
+    ) -> TiltEpisode:
+        return self.new_episode(desired_goal)
 
     def _act(self, episode: TiltEpisode, observation: NDArray[np.float64]) -> NDArray[np.float64]:
         """The action of one environment: the tilt of :meth:`tilt` through the env's mapping."""
         return np.clip(self._a0 + self.tilt(episode, observation) * self._slope, -1.0, 1.0)
-
-    def reset(self) -> None:
-        """Forget every episode (the next predict starts afresh)."""
-        self._batch.reset()
-
-    def episode(self, index: int = 0) -> TiltEpisode | None:
-        """The state of environment ``index``'s episode (None before its first step)."""
-        return self._batch.episode(index)
 
     def episode_log(self, index: int = 0) -> list[LoggedCycle]:
         """The cycles of environment ``index``'s episode: (estimated energy, event, tilt)."""
