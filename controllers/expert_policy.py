@@ -139,7 +139,7 @@ class ExpertEpisode:
             phase's start: the scripted phases blend from them.
         targets: The joint targets commanded last.
         goal: The episode's desired goal (the target face's (cos, sin)).
-        palm: The palm expert's episode memory (:meth:`PalmExpert.new_episode`); renewed
+        palm: The palm expert's episode (:class:`~controllers.palm_policies.TiltEpisode`); renewed
             when the object has settled on the palm.
         table: Running mean of the corners of the object on the table (``YAW``).
         held: Filter of the held object's corners in the palm frame.
