@@ -30,6 +30,7 @@ from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import family_name, prism_by_name
 from palm_roll_env.roll_env import RollEnv, prior_prism, simulated_object
 from palm_roll_env.roll_plan import RollDirection, RollPlan
+from palm_roll_env.validation import integer
 
 __all__ = [
     "COMPARISON_CONTROLLERS",
@@ -525,10 +526,8 @@ def generalization_grid(
     pairs the roll's plan rules out stay in the grid: :func:`benchmarks.evaluate.run_grid`
     skips them before running and counts them by reason.
     """
-    if isinstance(family_size, bool) or not isinstance(family_size, int) or family_size < 1:
-        raise ValueError(f"family_size={family_size!r} must be an integer >= 1")
-    if isinstance(family_seed, bool) or not isinstance(family_seed, int) or family_seed < 0:
-        raise ValueError(f"family_seed={family_seed!r} must be an integer >= 0")
+    family_size = integer("family_size", family_size, minimum=1)
+    family_seed = integer("family_seed", family_seed, minimum=0)
     controllers = _unique("controllers", controllers)
     cells = []
     for index in range(family_size):
@@ -542,13 +541,12 @@ def generalization_grid(
             if target is None:
                 continue
             cells.append(
-                Cell.make(
+                _roll_cell(
                     controller,
-                    DEFAULT_ENV_ID,
-                    max_episode_steps=max_episode_steps,
-                    prism=name,
-                    initial_face=initial,
-                    target_face=target,
+                    name,
+                    initial,
+                    target,
+                    max_episode_steps,
                     roll_direction=direction.name.lower(),
                     vision_noise_std=float(std),
                 )
@@ -584,17 +582,28 @@ def catalogue_faces_grid(
             target = (initial + steps) % n
             if steps >= n or not (prism.is_stable(initial) and prism.is_stable(target)):
                 continue
-            cells.append(
-                Cell.make(
-                    controller,
-                    DEFAULT_ENV_ID,
-                    max_episode_steps=max_episode_steps,
-                    prism=name,
-                    initial_face=initial,
-                    target_face=target,
-                )
-            )
+            cells.append(_roll_cell(controller, name, initial, target, max_episode_steps))
     return Grid(tuple(cells), seed_list(seeds))
+
+
+def _roll_cell(
+    controller: str,
+    prism: str,
+    initial: int,
+    target: int,
+    max_episode_steps: int | None,
+    **env_kwargs: Any,
+) -> Cell:
+    """The PalmRoll-v0 cell rolling ``prism`` from face ``initial`` to ``target``."""
+    return Cell.make(
+        controller,
+        DEFAULT_ENV_ID,
+        max_episode_steps=max_episode_steps,
+        prism=prism,
+        initial_face=initial,
+        target_face=target,
+        **env_kwargs,
+    )
 
 
 #: name -> grid builder ``(controllers, seeds, max_episode_steps=...) -> Grid``.
