@@ -228,17 +228,24 @@ def test_roll_commands_the_palm_experts_tilt_and_stays_rolling(palm: Any) -> Non
         assert step.targets[f"{f}J3"] == pytest.approx(episode.start[f"{f}J3"])
 
 
-def test_roll_pushes_with_a_finger_against_an_object_turned_about_the_palm_normal(
-    palm: Any,
-) -> None:
-    env, policy, obs = palm
+def _turned(env: Any, observation: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """``observation`` with the tracked corners turned 0.3 rad about world z (the palm-up
+    palm's normal) around their centre and moved by ``shift`` (m, world)."""
     k = len(env.unwrapped.prior.tracked_corners)
-    turned = obs["observation"].copy()
+    turned = observation.copy()
     corners = turned[: 3 * k].reshape(k, 3)
     centre = corners.mean(axis=0)
     c, s = math.cos(0.3), math.sin(0.3)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    turned[: 3 * k] = ((corners - centre) @ rot.T + centre).ravel()
+    turned[: 3 * k] = ((corners - centre) @ rot.T + centre + shift).ravel()
+    return turned
+
+
+def test_roll_pushes_with_a_finger_against_an_object_turned_about_the_palm_normal(
+    palm: Any,
+) -> None:
+    env, policy, obs = palm
+    turned = _turned(env, obs["observation"], np.zeros(3))
     episode = _episode(policy, obs)
     policy.decide(episode, obs["observation"])
     step = policy.decide(episode, turned)
@@ -256,15 +263,9 @@ def test_roll_does_not_push_against_a_turned_object_that_lies_over_the_fingers(
     palm: Any,
 ) -> None:
     env, policy, obs = palm
-    k = len(env.unwrapped.prior.tracked_corners)
-    turned = obs["observation"].copy()
-    corners = turned[: 3 * k].reshape(k, 3)
-    centre = corners.mean(axis=0)
-    c, s = math.cos(0.3), math.sin(0.3)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     _, palm_rot = policy.layout.palm_pose(obs["observation"])
     beyond = palm_rot @ np.array([0.0, 0.0, 0.08])  # 8 cm toward the fingertips
-    turned[: 3 * k] = ((corners - centre) @ rot.T + centre + beyond).ravel()
+    turned = _turned(env, obs["observation"], beyond)
     episode = _episode(policy, obs)
     policy.decide(episode, obs["observation"])
     step = policy.decide(episode, turned)
