@@ -32,7 +32,8 @@ import gymnasium as gym
 import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
-from benchmarks.registry import calibrated_epsilon
+from benchmarks.registry import Policy, calibrated_epsilon
+from benchmarks.rollout import rollout
 from controllers.cycle_expert import CycleExpert
 
 __all__ = ["RULES", "main", "play", "sweep"]
@@ -41,27 +42,37 @@ __all__ = ["RULES", "main", "play", "sweep"]
 RULES: tuple[str, ...] = ("rule", "flat", "constant")
 
 
+class _FixedTilts:
+    """The first cycle at ``first_tilt``, then a flat palm (``constant=False``) or the same
+    tilt for every later cycle."""
+
+    def __init__(self, env: gym.Env[Any, Any], first_tilt: float, constant: bool) -> None:
+        self._env, self._first_tilt, self._constant = env.unwrapped, first_tilt, constant
+        self._cycles = 0
+
+    def predict(self, observation: Any, *args: Any, **kwargs: Any) -> tuple[Any, None]:
+        tilt = self._first_tilt if (self._constant or self._cycles == 0) else 0.0
+        self._cycles += 1
+        return self._env.tilt_action(tilt), None  # type: ignore[attr-defined]
+
+    def reset(self) -> None:
+        self._cycles = 0
+
+
 def play(env: gym.Env[Any, Any], first_tilt: float, rule: str, seed: int) -> tuple[bool, int]:
     """One episode from ``reset(seed=seed)`` with the first cycle's tilt ``first_tilt`` (rad)
     and ``rule`` for the later ones; whether it succeeded, and its cycles."""
-    base = env.unwrapped
-    obs, _ = env.reset(seed=seed)
-    expert = None
-    if rule == "rule":
-        value = calibrated_epsilon(base.prior.prism)  # type: ignore[attr-defined]
-        expert = CycleExpert(env, epsilon_value=value, first_tilt=first_tilt)
-    done, cycles = False, 0
-    info: dict[str, Any] = {}
-    while not done:
-        if expert is not None:
-            action, _ = expert.predict(obs, episode_start=np.array([cycles == 0]))
-        else:
-            tilt = first_tilt if (rule == "constant" or cycles == 0) else 0.0
-            action = base.tilt_action(tilt)  # type: ignore[attr-defined]
-        cycles += 1
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    return bool(info.get("is_success", False)), cycles
+    if rule not in RULES:
+        raise ValueError(f"rule={rule!r} is not allowed; choose one of {list(RULES)}")
+
+    def policy(env: gym.Env[Any, Any]) -> Policy:
+        if rule == "rule":
+            value = calibrated_epsilon(env.unwrapped.prior.prism)  # type: ignore[attr-defined]
+            return CycleExpert(env, epsilon_value=value, first_tilt=first_tilt)
+        return _FixedTilts(env, first_tilt, constant=rule == "constant")
+
+    summary = rollout(env, policy, seed)
+    return summary.success, summary.steps
 
 
 def sweep(

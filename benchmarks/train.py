@@ -62,6 +62,7 @@ import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.arguments import count, json_object, non_negative_int, run_alone
 from benchmarks.grid import DEFAULT_ENV_ID
 from benchmarks.rl_config import ALGOS, RLConfig, get_config
+from benchmarks.rollout import rollout
 
 __all__ = [
     "COMPARISON_RANDOMIZATION",
@@ -187,18 +188,15 @@ def _evaluate(
     model: Any, env: gym.Env[Any, Any], episodes: int, seed: int = EVAL_SEED
 ) -> tuple[float, float]:
     """Success rate and mean return of ``model``'s deterministic policy from ``episodes``
-    resets with seeds ``seed, seed + 1, ...``."""
-    successes, total = 0, 0.0
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-        successes += bool(info.get("is_success", False))
-    return successes / episodes, total / episodes
+    resets with seeds ``seed, seed + 1, ...`` (a diverged simulation is no success)."""
+    from benchmarks.baselines import SB3Policy
+
+    policy = SB3Policy(model, env)
+    runs = [rollout(env, policy, seed + i) for i in range(episodes)]
+    return (
+        sum(run.success for run in runs) / episodes,
+        sum(run.total_reward for run in runs) / episodes,
+    )
 
 
 def _curve_callback(

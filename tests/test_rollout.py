@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 from benchmarks.evaluate import run_episode
@@ -91,3 +93,44 @@ def test_a_factory_is_called_once_after_the_reset(env: gym.Env[Any, Any]) -> Non
 def test_a_step_limit_below_one_is_refused(env: gym.Env[Any, Any]) -> None:
     with pytest.raises(ValueError, match="max_steps=0"):
         rollout(env, RandomActions(env.action_space), 0, max_steps=0)
+
+
+class ConstantModel:
+    """A stand-in for a stable-baselines3 model: the same action whatever it sees."""
+
+    def __init__(self, env: gym.Env[Any, Any], value: float) -> None:
+        self.observation_space, self.action_space = env.observation_space, env.action_space
+        self.value = value
+
+    def predict(self, observation: Any, **kwargs: Any) -> tuple[Any, None]:
+        return np.full(self.action_space.shape, self.value, dtype=np.float32), None
+
+
+def test_the_training_evaluation_is_rollouts_of_the_models_policy(
+    env: gym.Env[Any, Any],
+) -> None:
+    from benchmarks.baselines import SB3Policy
+    from benchmarks.train import _evaluate
+
+    model = ConstantModel(env, 0.3)
+    rate, mean_return = _evaluate(model, env, episodes=2, seed=5)
+    runs = [rollout(env, SB3Policy(model, env), seed) for seed in (5, 6)]
+    assert rate == sum(run.success for run in runs) / 2
+    assert mean_return == pytest.approx(sum(run.total_reward for run in runs) / 2)
+    assert mean_return != 0.0
+
+
+def test_the_cycle_window_plays_its_rules_through_the_rollout() -> None:
+    from benchmarks.cycle_window import play
+
+    env = gym.make("PalmRoll-v0", action_mode="cycle", target_face=2, max_episode_steps=300)
+    try:
+        flat = play(env, math.radians(45.0), "flat", seed=0)
+        constant = play(env, math.radians(45.0), "constant", seed=0)
+        with pytest.raises(ValueError, match="rule='steep' is not allowed"):
+            play(env, 0.7, "steep", seed=0)
+    finally:
+        env.close()
+    for success, cycles in (flat, constant):
+        assert isinstance(success, bool)
+        assert cycles >= 1
