@@ -73,6 +73,8 @@ import numpy as np
 import qpsolvers
 from numpy.typing import ArrayLike, NDArray
 
+from palm_roll_env.validation import finite_number
+
 __all__ = [
     "ContactForces",
     "ForceDistributionError",
@@ -144,20 +146,6 @@ def _vector3(value: ArrayLike, name: str) -> FloatArray:
     return arr
 
 
-def _finite_scalar(value: float, name: str, *, positive: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a real number, got {value!r}") from exc
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x}")
-    if positive and x <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {x}")
-    if not positive and x < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {x}")
-    return x
-
-
 #: Largest force (N) or torque (N*m) component accepted: beyond it the problem is no grasp of a
 #: hand-held object, and its squares overflow.
 MAX_WRENCH = 1e6
@@ -202,7 +190,7 @@ def desired_force(u: ArrayLike, u_desired: ArrayLike, kp: float) -> FloatArray:
     """
     u_arr = _vector3(u, "u")
     ud_arr = _vector3(u_desired, "u_desired")
-    gain = _finite_scalar(kp, "kp")
+    gain = finite_number("kp", kp, 0.0)
     return gain * (ud_arr - u_arr)
 
 
@@ -232,7 +220,7 @@ def desired_torque(v: ArrayLike, v_desired: ArrayLike, ko: float) -> FloatArray:
     """
     v_unit = _unit(_vector3(v, "v"), "v")
     vd_unit = _unit(_vector3(v_desired, "v_desired"), "v_desired")
-    gain = _finite_scalar(ko, "ko")
+    gain = finite_number("ko", ko, 0.0)
     cross = np.cross(v_unit, vd_unit)
     sin_alpha = float(np.linalg.norm(cross))
     cos_alpha = float(np.dot(v_unit, vd_unit))
@@ -403,18 +391,18 @@ def solve_contact_forces(
             f"points lie up to {lever:.3g} m (per axis) from com; give contacts within "
             f"{MAX_LEVER:g} m of it"
         )
-    friction = _finite_scalar(mu, "mu", positive=True)
+    friction = finite_number("mu", mu, 0.0, strict=True)
     if friction < MIN_FRICTION:
         raise ValueError(
             f"mu={friction!r} is not allowed; give a friction coefficient >= {MIN_FRICTION:g}"
         )
-    weight1 = _finite_scalar(w1, "w1")
-    weight2 = _finite_scalar(w2, "w2")
+    weight1 = finite_number("w1", w1, 0.0)
+    weight2 = finite_number("w2", w2, 0.0)
     if weight1 == 0.0 and weight2 == 0.0:
         raise ValueError("w1 and w2 must not both be 0")
     if not isinstance(friction_facets, (int, np.integer)) or friction_facets < 3:
         raise ValueError(f"friction_facets must be an integer >= 3, got {friction_facets!r}")
-    tolerance = _finite_scalar(tol, "tol", positive=True)
+    tolerance = finite_number("tol", tol, 0.0, strict=True)
 
     length = _length_scale(p, x)
     if force_scale is None:
@@ -423,7 +411,7 @@ def solve_contact_forces(
             zeros = np.zeros((n, 3))
             return _result(zeros, nrm, 0.0, "zero_wrench", 0.0)
     else:
-        rho = _finite_scalar(force_scale, "force_scale", positive=True)
+        rho = finite_number("force_scale", force_scale, 0.0, strict=True)
 
     # Scaled problem: y = f / rho; torque rows of (11b) divided by L (all rows in newtons).
     row_scale = np.concatenate([np.ones(3), np.full(3, 1.0 / length)])
