@@ -142,7 +142,13 @@ def _build_parser() -> _Parser:
         metavar="JSON",
         help="further gymnasium.make keywords for every cell, e.g. '{\"rough_faces\": 0.001}'",
     )
-    ev.add_argument("--seeds", type=count, default=5, metavar="N", help="seeds per cell (5)")
+    ev.add_argument(
+        "--seeds",
+        type=count,
+        metavar="N",
+        help="seeds per cell (5; a preset's own: palm 10, comparison 20, generalization 1, "
+        "catalogue-faces 4)",
+    )
     ev.add_argument(
         "--first-seed", type=non_negative_int, default=0, metavar="S", help="first seed (0)"
     )
@@ -242,7 +248,6 @@ _AXES = ("prisms", "faces", "masses", "frictions", "noise")
 
 
 def _grid(args: argparse.Namespace) -> Grid:
-    seeds = seed_list(args.seeds, args.first_seed)
     if args.preset is not None:
         given = [f"--{axis}" for axis in _AXES if getattr(args, axis) is not None]
         if args.env_id != DEFAULT_ENV_ID:
@@ -263,6 +268,10 @@ def _grid(args: argparse.Namespace) -> Grid:
             raise UsageError(
                 f"{PROG} evaluate: --family-seed and --family-size go with --preset generalization"
             )
+        if args.seeds is None and args.first_seed != 0:
+            raise UsageError(f"{PROG} evaluate: --first-seed with a preset needs --seeds N")
+        # Without --seeds, the preset's own count.
+        seeds = None if args.seeds is None else seed_list(args.seeds, args.first_seed)
         return preset_grid(
             args.preset, controllers, seeds, max_episode_steps=args.max_steps, **family
         )
@@ -276,7 +285,7 @@ def _grid(args: argparse.Namespace) -> Grid:
         masses=args.masses or [None],
         frictions=args.frictions or [None],
         noise=args.noise or [0.0],
-        seeds=seeds,
+        seeds=seed_list(5 if args.seeds is None else args.seeds, args.first_seed),
         env_id=args.env_id,
         max_episode_steps=args.max_steps,
         env_kwargs=args.env_kwargs,

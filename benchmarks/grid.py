@@ -626,12 +626,13 @@ PRESET_OPTIONS: dict[str, tuple[str, ...]] = {"generalization": ("family_seed", 
 def preset_grid(
     name: str,
     controllers: Sequence[str] | None = None,
-    seeds: int | Iterable[int] = 10,
+    seeds: int | Iterable[int] | None = None,
     *,
     max_episode_steps: int | None = None,
     **options: Any,
 ) -> Grid:
-    """The preset grid ``name``, with its own controllers unless ``controllers`` is given.
+    """The preset grid ``name``, with its own controllers unless ``controllers`` is given, and
+    its own seeds (its builder's default count) unless ``seeds`` is given.
 
     ``options`` go to the preset's builder; only those of :data:`PRESET_OPTIONS` are allowed
     (the generalization preset's ``family_seed`` and ``family_size``); a None one is dropped.
@@ -649,4 +650,6 @@ def preset_grid(
             f"{', '.join(allowed) or 'no options'}"
         )
     chosen = PRESET_CONTROLLERS.get(name, ("expert",)) if controllers is None else controllers
-    return builder(chosen, seeds, max_episode_steps=max_episode_steps, **given)  # type: ignore[no-any-return]
+    if seeds is not None:
+        given["seeds"] = seeds
+    return builder(chosen, max_episode_steps=max_episode_steps, **given)  # type: ignore[no-any-return]

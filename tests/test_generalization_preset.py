@@ -130,3 +130,28 @@ def test_the_catalogue_faces_preset_rolls_every_prism_from_every_face_it_rests_o
         }
         assert pairs == expected
     assert {c.kwargs["prism"] for c in grid.cells} >= {"cube", "star", "trapezoid"}
+
+
+@pytest.mark.parametrize(
+    ("argv", "seeds"),
+    [
+        (["--preset", "catalogue-faces"], (0, 1, 2, 3)),
+        (["--preset", "palm"], tuple(range(10))),
+        (["--preset", "catalogue-faces", "--seeds", "2", "--first-seed", "7"], (7, 8)),
+        (["--prisms", "cube"], tuple(range(5))),
+    ],
+)
+def test_the_cli_runs_a_preset_on_its_own_seeds_unless_seeds_are_given(
+    argv: list[str], seeds: tuple[int, ...]
+) -> None:
+    from benchmarks.cli import _build_parser, _grid
+
+    args = _build_parser().parse_args(["evaluate", *argv])
+    assert _grid(args).seeds == seeds
+
+
+def test_the_cli_refuses_a_first_seed_for_a_preset_without_a_seed_count(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["evaluate", "--preset", "palm", "--first-seed", "3"]) == 2
+    assert "--first-seed with a preset needs --seeds N" in capsys.readouterr().err
