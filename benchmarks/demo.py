@@ -150,9 +150,15 @@ class DemoResult:
         """A few lines for the terminal."""
         row = self.row
         end = float(self.times[-1]) if self.times else float("nan")
+        # GraspRoll-v0 has no initial face (the grasp decides the face that lands).
+        faces = (
+            f"face {row['target_face']}"
+            if row["initial_face"] is None
+            else f"face {row['initial_face']} -> {row['target_face']}"
+        )
         lines = [
-            f"{row['controller']} on {row['env_id']} ({row['prism']}, face "
-            f"{row['initial_face']} -> {row['target_face']}), seed {row['seed']}:",
+            f"{row['controller']} on {row['env_id']} ({row['prism']}, {faces}), "
+            f"seed {row['seed']}:",
             *self._progress_lines(),
             f"  success: {'yes' if row['success'] else 'no'} ({row['end_reason']})",
             f"  time: {end:.2f} s simulated, {row['steps']} steps, "
@@ -212,7 +218,9 @@ class DemoResult:
             ]
         lifted = self.lifted_at
         lines = [
-            f"  on the table on face {row['initial_face']}; "
+            "  on the table"
+            + ("" if row["initial_face"] is None else f" on face {row['initial_face']}")
+            + "; "
             + ("never lifted" if lifted is None else f"lifted off it at {lifted:.2f} s")
         ]
         landed = self.landed_at

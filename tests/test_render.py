@@ -333,6 +333,15 @@ def test_the_grasp_demo_summary_tells_the_phases_of_the_task() -> None:
     assert "success: yes" in text
 
 
+def test_the_grasp_demo_summary_names_no_initial_face_when_the_env_has_none() -> None:
+    result = _grasp_result()
+    result.row["initial_face"] = None  # GraspRoll-v0's rows: the grasp picks the landing face
+    text = result.summary()
+    assert "None" not in text
+    assert "(cube, face 3), seed 3:" in text
+    assert "on the table; lifted off it at 0.02 s" in text
+
+
 def test_an_mp4_without_the_video_extra_fails_in_one_line_before_the_episode(
     tmp_path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
