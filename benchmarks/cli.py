@@ -417,7 +417,7 @@ def _perf(args: argparse.Namespace) -> None:
         check_controller(changes["controller"])
     config = PerfConfig.quick(**changes) if args.quick else PerfConfig(**changes)
     result = run_perf(config, progress=None if args.quiet else sys.stderr)
-    print(format_report(result), end="")
+    print(format_report(result).rstrip("\n"))
     write_json(result, args.out)
     print(f"wrote {args.out}", file=sys.stderr)
 

@@ -4,7 +4,8 @@
 
 * **raw physics**: ``mujoco.mj_step(model, data, nstep=frame_skip)`` replaying the very
   trajectory the environment runs (its controls, written before every call), the ceiling,
-  on one ``MjData`` kept over the rounds as the environment keeps its own;
+  on the environment's own ``MjData`` (two ``MjData`` of one model step at rates a few per
+  cent apart, wherever their buffers land);
 * **the environment**: ``env.unwrapped.step`` and the ``gymnasium.make`` env (its default
   wrappers) on the same actions from the same seeded resets, in physics steps per second
   (env steps x ``frame_skip``), and their ratio to the raw rate; the real-time factor
@@ -286,7 +287,11 @@ def measure_env(env_id: str, config: PerfConfig) -> dict[str, Any]:
     steps = sum(len(e.actions) for e in episodes)
     physics = steps * nstep
     clock = config.timer
-    raw_data = mujoco.MjData(model)
+    # The raw replays step the env's own MjData: two MjData of one model, stepped through the
+    # same trajectory in one process, differ in speed by 2-7 % on this host (wherever their
+    # buffers land), a difference the ratio would otherwise carry. The env's reset before each
+    # of its replays restores everything a raw replay changed.
+    raw_data = base.sim.data  # type: ignore[attr-defined]
     runners: dict[str, Callable[[_Episode], tuple[float, bool]]] = {
         "raw": lambda e: _time_raw(model, [e], nstep, clock, raw_data),
         "unwrapped": lambda e: _time_env(base, [e], clock),
