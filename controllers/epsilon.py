@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -26,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+from palm_roll_env.validation import finite_number
 
 __all__ = [
     "PAPER_EPSILON",
@@ -60,22 +61,13 @@ def _point(name: str, value: ArrayLike) -> np.ndarray:
 
 
 def _positive(name: str, value: float) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(out) or out <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return out
+    return finite_number(name, value, 0.0, strict=True)
 
 
 def _check_epsilon(name: str, value: float) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(out) or not 0.0 <= out <= 1.0:
-        raise ValueError(f"{name} must be finite and in [0, 1] (eq. 2), got {value!r}")
+    out = finite_number(name, value, 0.0, allowed="a finite number in [0, 1] (eq. 2)")
+    if out > 1.0:
+        raise ValueError(f"{name}={value!r} is not allowed; give a finite number in [0, 1] (eq. 2)")
     return out
 
 

@@ -65,6 +65,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from palm_roll_env.validation import finite_number
+
 __all__ = [
     "CycleKind",
     "CycleLike",
@@ -132,27 +134,15 @@ class CycleKind(str, Enum):
 
 
 def _finite(name: str, value: float) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
+    return finite_number(name, value)
 
 
 def _positive(name: str, value: float) -> float:
-    out = _finite(name, value)
-    if out <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return out
+    return finite_number(name, value, 0.0, strict=True)
 
 
 def _non_negative(name: str, value: float) -> float:
-    out = _finite(name, value)
-    if out < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return out
+    return finite_number(name, value, 0.0)
 
 
 def _epsilon(value: float) -> float:

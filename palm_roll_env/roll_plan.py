@@ -61,6 +61,7 @@ from palm_roll_env.constants import (
 )
 from palm_roll_env.poses import fingertip_side_reach, wrist_side_reach
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.validation import finite_number
 
 __all__ = [
     "TILT_TOLERANCE",
@@ -454,18 +455,15 @@ def roll_plan(
             )
     initial_face, target_face = int(initial_face), int(target_face)
     where = None if spot is None else _checked_spot(spot)
-    mu = prism.friction if friction is None else friction
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError):
-        raise ValueError(f"friction={friction!r} is not a number; give mu > 0 or None") from None
-    if not (math.isfinite(mu) and mu > 0.0):
-        raise ValueError(f"friction={friction!r} is not allowed; give a finite mu > 0 or None")
-    try:
-        tilt = float(max_tilt)
-    except (TypeError, ValueError):
-        raise ValueError(f"max_tilt={max_tilt!r} is not a number; give rad in (0, pi/2]") from None
-    if not 0.0 < tilt <= 0.5 * math.pi:
+    mu = finite_number(
+        "friction",
+        prism.friction if friction is None else friction,
+        0.0,
+        strict=True,
+        allowed="a finite mu > 0 or None",
+    )
+    tilt = finite_number("max_tilt", max_tilt, 0.0, strict=True, allowed="rad in (0, pi/2]")
+    if tilt > 0.5 * math.pi:
         raise ValueError(f"max_tilt={max_tilt!r} is not allowed; give rad in (0, pi/2]")
     if direction is not None and not isinstance(direction, RollDirection):
         raise ValueError(
