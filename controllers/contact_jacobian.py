@@ -19,6 +19,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from palm_roll_env.validation import finite_array
+
 __all__ = [
     "actuated_torques",
     "contact_jacobian",
@@ -52,9 +54,7 @@ def contact_jacobian(
     """
     if not 0 <= int(body_id) < model.nbody:
         raise ValueError(f"body_id must be in [0, {model.nbody}), got {body_id}")
-    p = np.asarray(point, dtype=np.float64)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ValueError(f"point must be a finite vector of shape (3,), got {p!r}")
+    p = finite_array("point", point, (3,))
     jacp = np.zeros((3, model.nv))
     mujoco.mj_jac(model, data, jacp, None, np.ascontiguousarray(p), int(body_id))
     return jacp

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from palm_roll_env.validation import finite_number
+from palm_roll_env.validation import finite_array, finite_number
 
 __all__ = [
     "PAPER_EPSILON",
@@ -49,15 +49,6 @@ class EpsilonModel(str, Enum):
     IMPACT = "impact"
     ONLINE = "online"
     CALIBRATED = "calibrated"
-
-
-def _point(name: str, value: ArrayLike) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (2,):
-        raise ValueError(f"{name} must be a 2-D point (y, z), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return arr
 
 
 def _positive(name: str, value: float) -> float:
@@ -98,7 +89,8 @@ def impact_epsilon(
     """
     m = _positive("mass", mass)
     ic = _positive("inertia_com", inertia_com)
-    p0, p1, com = _point("r0", r0), _point("r1", r1), _point("x", x)
+    p0, p1 = finite_array("r0", r0, (2,)), finite_array("r1", r1, (2,))
+    com = finite_array("x", x, (2,))
     if np.array_equal(p0, p1):
         raise ValueError(f"r0 and r1 must differ (an edge), both are {p0.tolist()}")
     a0, a1 = com - p0, com - p1
@@ -117,15 +109,9 @@ def fit_epsilon(e_minus: Sequence[float], e_plus: Sequence[float]) -> float:
     of at least one sample, not all ``E-`` zero. A slope above 1 (energy gained in impacts)
     is rejected: it means the measurement is wrong.
     """
-    em = np.asarray(e_minus, dtype=float)
-    ep = np.asarray(e_plus, dtype=float)
+    em = finite_array("e_minus", e_minus, (None,))
+    ep = finite_array("e_plus", e_plus, (None,))
     for name, arr in (("e_minus", em), ("e_plus", ep)):
-        if arr.ndim != 1:
-            raise ValueError(f"{name} must be a 1-D sequence of energies, got shape {arr.shape}")
-        if arr.size < 1:
-            raise ValueError(f"{name} must hold at least 1 sample, got 0")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} must be finite, got {arr.tolist()}")
         if np.any(arr < 0.0):
             raise ValueError(f"{name} must be >= 0 (kinetic energies), got {arr.tolist()}")
     if em.size != ep.size:

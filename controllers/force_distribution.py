@@ -73,7 +73,7 @@ import numpy as np
 import qpsolvers
 from numpy.typing import ArrayLike, NDArray
 
-from palm_roll_env.validation import finite_number
+from palm_roll_env.validation import finite_array, finite_number
 
 __all__ = [
     "ContactForces",
@@ -137,15 +137,6 @@ class ContactForces:
 # --------------------------------------------------------------------------------------------
 
 
-def _vector3(value: ArrayLike, name: str) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
-
-
 #: Largest force (N) or torque (N*m) component accepted: beyond it the problem is no grasp of a
 #: hand-held object, and its squares overflow.
 MAX_WRENCH = 1e6
@@ -161,15 +152,6 @@ def _unit(vector: FloatArray, name: str) -> FloatArray:
     if norm < 1e-12:
         raise ValueError(f"{name} must be a non-zero vector, got {vector}")
     return vector / norm
-
-
-def _points(value: ArrayLike, name: str) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (n, 3) with n >= 1, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
-    return arr
 
 
 # --------------------------------------------------------------------------------------------
@@ -188,8 +170,8 @@ def desired_force(u: ArrayLike, u_desired: ArrayLike, kp: float) -> FloatArray:
     Returns:
         ``F`` (3,), N.
     """
-    u_arr = _vector3(u, "u")
-    ud_arr = _vector3(u_desired, "u_desired")
+    u_arr = finite_array("u", u, (3,))
+    ud_arr = finite_array("u_desired", u_desired, (3,))
     gain = finite_number("kp", kp, 0.0)
     return gain * (ud_arr - u_arr)
 
@@ -218,8 +200,8 @@ def desired_torque(v: ArrayLike, v_desired: ArrayLike, ko: float) -> FloatArray:
     Returns:
         ``tau`` (3,), N m.
     """
-    v_unit = _unit(_vector3(v, "v"), "v")
-    vd_unit = _unit(_vector3(v_desired, "v_desired"), "v_desired")
+    v_unit = _unit(finite_array("v", v, (3,)), "v")
+    vd_unit = _unit(finite_array("v_desired", v_desired, (3,)), "v_desired")
     gain = finite_number("ko", ko, 0.0)
     cross = np.cross(v_unit, vd_unit)
     sin_alpha = float(np.linalg.norm(cross))
@@ -265,8 +247,8 @@ def grasp_matrix(points: ArrayLike, com: ArrayLike) -> FloatArray:
     Times the stacked forces ``(f_1, ..., f_n)`` it gives the total force and the total torque
     about the centre of mass ``x``.
     """
-    p = _points(points, "points")
-    x = _vector3(com, "com")
+    p = finite_array("points", points, (None, 3))
+    x = finite_array("com", com, (3,))
     blocks = [np.vstack([np.eye(3), skew(pi - x)]) for pi in p]
     return np.hstack(blocks)
 
@@ -364,8 +346,8 @@ def solve_contact_forces(
         ForceDistributionError: the contacts cannot produce the wrench inside their friction
             pyramids (infeasible), the solver failed, or the residual of (11b) exceeds ``tol``.
     """
-    p = _points(points, "points")
-    nrm = _points(normals, "normals")
+    p = finite_array("points", points, (None, 3))
+    nrm = finite_array("normals", normals, (None, 3))
     n = p.shape[0]
     if nrm.shape[0] != n:
         raise ValueError(f"normals must have shape ({n}, 3) like points, got {nrm.shape}")
@@ -373,7 +355,7 @@ def solve_contact_forces(
     if np.any(norms < 1e-12):
         raise ValueError("normals must be non-zero vectors")
     nrm = nrm / norms[:, None]
-    x = _vector3(com, "com")
+    x = finite_array("com", com, (3,))
     w = np.asarray(wrench, dtype=float)
     if w.size != 6:
         raise ValueError(f"wrench must be (F, tau) or a 6-vector, got shape {w.shape}")

@@ -2,7 +2,7 @@
 ValueError that names the argument, its value and what is allowed.
 
 The environments, the prisms, the randomisation and the perturbations take their numbers
-through these; ``controllers`` and ``benchmarks`` may use them too.
+through these, and so do the controllers' equations and solvers.
 """
 
 from __future__ import annotations
@@ -11,8 +11,9 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["finite_number", "integer"]
+__all__ = ["finite_array", "finite_number", "integer"]
 
 
 def integer(name: str, value: Any, minimum: int = 1) -> int:
@@ -62,3 +63,27 @@ def finite_number(
     if not ok:
         raise ValueError(f"{name}={value!r} is not allowed; give {allowed}")
     return number
+
+
+def finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...]) -> NDArray[np.float64]:
+    """``value`` as a float array of ``shape`` (None: any length >= 1 along that axis), if all
+    its entries are finite.
+
+    Raises:
+        ValueError: ``value`` is not numeric, has another shape, or holds NaN or inf.
+    """
+    wanted = str(tuple("n" if n is None else n for n in shape)).replace("'", "")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name}={value!r} is not numeric; give an array of shape {wanted}"
+        ) from None
+    fits = arr.ndim == len(shape) and all(
+        (size >= 1 if n is None else size == n) for size, n in zip(arr.shape, shape, strict=True)
+    )
+    if not fits:
+        raise ValueError(f"{name} has shape {arr.shape}; give an array of shape {wanted}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}={arr.tolist()!r} holds NaN or inf; give finite numbers")
+    return arr

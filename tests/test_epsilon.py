@@ -140,14 +140,14 @@ def test_fit_epsilon_recovers_a_known_slope():
     ("e_minus", "e_plus", "message"),
     [
         ([0.1, 0.2], [0.05], "same length"),
-        ([], [], "e_minus must hold at least 1"),
+        ([], [], r"e_minus has shape \(0,\); give an array of shape \(n,\)"),
         ([-0.1], [0.05], "e_minus must be >= 0"),
         ([0.1], [-0.05], "e_plus must be >= 0"),
-        ([math.inf], [0.05], "e_minus must be finite"),
-        ([0.1], [math.nan], "e_plus must be finite"),
+        ([math.inf], [0.05], "e_minus=.inf. holds NaN or inf"),
+        ([0.1], [math.nan], "e_plus=.nan. holds NaN or inf"),
         ([0.0, 0.0], [0.0, 0.0], "e_minus must not be all zero"),
         ([0.1], [0.2], "exceeds 1"),
-        ([[0.1]], [[0.05]], "e_minus must be a 1-D"),
+        ([[0.1]], [[0.05]], r"e_minus has shape \(1, 1\)"),
     ],
 )
 def test_fit_epsilon_rejects_bad_input_by_name(e_minus, e_plus, message):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from palm_roll_env.validation import finite_number, integer
+from palm_roll_env.validation import finite_array, finite_number, integer
 
 
 def test_an_integer_at_or_above_the_minimum_comes_back_as_an_int() -> None:
@@ -50,3 +50,27 @@ def test_a_finite_number_check_refuses_naming_the_value_and_what_is_allowed(
 def test_the_message_says_what_the_caller_allows() -> None:
     with pytest.raises(ValueError, match=r"force=-1 is not allowed; give a force > 0 \(N\)"):
         finite_number("force", -1, 0.0, strict=True, allowed="a force > 0 (N)")
+
+
+def test_a_finite_array_of_the_asked_shape_comes_back_as_floats() -> None:
+    point = finite_array("com", [1, 2, 3], (3,))
+    assert point.dtype == np.float64
+    assert point.tolist() == [1.0, 2.0, 3.0]
+    assert finite_array("points", [[0, 0, 1], [0, 1, 0]], (None, 3)).shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    ("value", "shape", "message"),
+    [
+        ([1.0, 2.0], (3,), r"com has shape \(2,\); give an array of shape \(3,\)"),
+        ([], (None, 3), r"com has shape \(0,\); give an array of shape \(n, 3\)"),
+        (np.zeros((0, 3)), (None, 3), r"com has shape \(0, 3\); give an array of shape \(n, 3\)"),
+        ([1.0, math.nan, 0.0], (3,), r"com=\[1.0, nan, 0.0\] holds NaN or inf"),
+        (["a", "b", "c"], (3,), r"com=.* is not numeric"),
+    ],
+)
+def test_a_finite_array_check_refuses_naming_the_argument_and_the_shape(
+    value: object, shape: tuple[int | None, ...], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        finite_array("com", value, shape)
