@@ -60,6 +60,7 @@ import numpy as np
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.arguments import count, json_object, non_negative_int, run_alone
+from benchmarks.baselines import SB3Policy
 from benchmarks.grid import DEFAULT_ENV_ID
 from benchmarks.rl_config import ALGOS, RLConfig, get_config
 from benchmarks.rollout import rollout
@@ -189,8 +190,6 @@ def _evaluate(
 ) -> tuple[float, float]:
     """Success rate and mean return of ``model``'s deterministic policy from ``episodes``
     resets with seeds ``seed, seed + 1, ...`` (a diverged simulation is no success)."""
-    from benchmarks.baselines import SB3Policy
-
     policy = SB3Policy(model, env)
     runs = [rollout(env, policy, seed + i) for i in range(episodes)]
     return (
