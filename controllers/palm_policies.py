@@ -74,8 +74,14 @@ FLICK_RUN = 0.2
 #: it must have turned about its pivot before the palm starts down (PalmExpert._tipping_tilt).
 TIP_SHARE = 0.8
 TIP_START = 0.02
+#: The share counted on before that, while the object still turns with the palm: the palm
+#: turns back as soon as a flick with that share of the energy lifts the object to the apex
+#: (the palm's turn back lifts it off the face), instead of waiting for it to lift.
+RIDE_SHARE = 0.3
 #: How far (rad) the palm keeps from tipping the object off the target face it rests on.
-REST_MARGIN = 0.2
+#: 0.4: with 0.2 the landing's rebound rocked family prisms whose centre of mass lies near
+#: one end of the target face back over that end.
+REST_MARGIN = 0.4
 #: Largest uphill tilt (rad) with which the palm brakes a rolling object (see
 #: PalmExpert._cycle_tilt), and how far (rad) it stays from the tilt at which the landing
 #: face would tip the object back over its other end.
@@ -369,23 +375,24 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
 
         Turned by ``psi`` about its pivot r1 (relative to resting on the face) and turning at
         ``w``, the object reaches the apex over a palm at tilt ``t`` if
-        ``TIP_SHARE * 1/2 (Ic + m d1^2) w^2 >= m g d1 (1 - sin(phi1 + t + psi))``. Once it has
-        turned ``TIP_START`` the palm need not wait for the apex to start down: it lands on
-        the next face with the palm flatter. Noise-free vision only (``psi`` is an angle of
-        the pose estimate).
+        ``TIP_SHARE * 1/2 (Ic + m d1^2) w^2 >= m g d1 (1 - sin(phi1 + t + psi))``: the palm
+        need not wait for the apex to start down, and lands the object on the next face with
+        the palm flatter. Before it has turned ``TIP_START`` (it still turns with the palm)
+        the rule counts on ``RIDE_SHARE`` of that energy: the palm turns back as soon as that
+        flick would carry the object over. Noise-free vision only (``psi`` is an angle of the
+        pose estimate).
         """
         sign = -1 if cycle.backward else 1
         g = self.geometry(cycle.landing_face, sign)
         rot_in_hand = state.palm_rot.T @ state.rot
         turned = math.atan2(rot_in_hand[2, 1], rot_in_hand[1, 1])
         psi = sign * math.remainder(turned - self._orientations[cycle.landing_face], 2 * math.pi)
-        if psi < TIP_START:
-            return theta
         w = sign * float(state.angular_velocity @ state.palm_rot[:, 0])
         if w <= 0.0:
             return theta
+        share = TIP_SHARE if psi >= TIP_START else RIDE_SHARE
         mg_d1 = self.prism.mass * GRAVITY * g.d1
-        energy = TIP_SHARE * 0.5 * (self._inertia_x + self.prism.mass * g.d1**2) * w * w
+        energy = share * 0.5 * (self._inertia_x + self.prism.mass * g.d1**2) * w * w
         lift = 1.0 - energy / mg_d1
         if lift <= -1.0:
             return 0.0
