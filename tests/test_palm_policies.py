@@ -13,12 +13,14 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.epsilon_loop import calibrate_epsilon_in_loop
 from controllers import NaiveTilt, PalmExpert
-from controllers.cycle_tracking import CycleEvent, CycleTracker
+from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
 from controllers.epsilon import EpsilonCache
 from controllers.palm_policies import (
     FLICK_GAP,
     FLICK_SHARE,
+    REST_MARGIN,
     RETRY_TIP_STEP,
+    RIDE_SHARE,
     STALL_NOISE,
     STALL_SPEED,
 )
@@ -334,3 +336,53 @@ def test_the_palm_starts_down_during_a_lift_only_toward_a_face_that_tips_more_ea
         nxt = family.next_resting_face(face, 1)
         assert family.anticipates(face, 1) == (tips[nxt] < tips[face] - FLICK_GAP)
     assert any(family.anticipates(face, 1) for face in range(family.n_faces))
+
+
+def _turning_state(policy: PalmExpert, face: int, psi: float, rate: float) -> ObjectState:
+    """The object turned ``psi`` about the pivot off ``face`` at ``rate`` (rad/s, about hand
+    x), on a palm whose frame is the world's."""
+    angle = policy._orientations[face] + psi
+    c, s = np.cos(angle), np.sin(angle)
+    return ObjectState(
+        origin=np.zeros(3),
+        com=np.zeros(3),
+        rot=np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]),
+        palm_rot=np.eye(3),
+        velocity=np.zeros(3),
+        angular_velocity=np.array([rate, 0.0, 0.0]),
+        kinetic_energy=0.0,
+        resting_face=face,
+        palm_tilt=0.5,
+    )
+
+
+def test_the_palm_turns_back_while_the_object_still_turns_with_it_once_a_flick_carries_it() -> None:
+    # Not yet lifted off the face (psi below TIP_START), turning at 3 rad/s: eq. 8 with
+    # RIDE_SHARE of 1/2 (Ic + m d1^2) w^2 gives the least tilt that still tips it over.
+    policy = PalmExpert(gym.make("PalmRoll-v0", prism="cube", target_face=1))
+    cycle = CycleEvent(landing_face=0, first=True, energy=0.0)
+    g = policy.geometry(0, 1)
+    rate = 3.0
+    energy = RIDE_SHARE * 0.5 * (policy._inertia_x + policy.prism.mass * g.d1**2) * rate**2
+    lift = 1.0 - energy / (policy.prism.mass * 9.81 * g.d1)
+    expected = np.arcsin(lift) - g.phi1
+    tilt = policy._tipping_tilt(_turning_state(policy, 0, 0.0, rate), cycle, 0.7)
+    assert tilt == pytest.approx(expected, abs=1e-6)
+    assert 0.0 < tilt < np.pi / 4
+    # Not turning toward the apex: the cycle's tilt stays.
+    assert policy._tipping_tilt(_turning_state(policy, 0, 0.0, -rate), cycle, 0.7) == 0.7
+
+
+def test_the_last_cycle_keeps_the_rest_margin_from_a_nearly_unstable_targets_tip_over() -> None:
+    # Face 2 of family:2026:17 tips back over its wrist-side end 0.03 rad from flat: resting
+    # there the palm leans REST_MARGIN toward its other end (a flat palm let the landing's
+    # rebound rock the object back over).
+    policy = PalmExpert(
+        gym.make("PalmRoll-v0", prism="family:2026:17", initial_face=1, target_face=2)
+    )
+    g = policy.geometry(2, 1)
+    back_tip, forward_tip = np.pi / 2 - g.phi0, np.pi / 2 - g.phi1
+    assert back_tip < 0.05 and forward_tip - REST_MARGIN > REST_MARGIN - back_tip
+    event = CycleEvent(landing_face=2, first=False, energy=0.0)
+    tilt = policy._cycle_tilt(event, 2, 0.5)
+    assert tilt == pytest.approx(REST_MARGIN - back_tip, abs=1e-9)
