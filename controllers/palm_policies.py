@@ -124,6 +124,8 @@ class TiltEpisode:
         landing_tilt: The palm's tilt (rad) when the present cycle's face landed; None before
             it landed, inf when the palm left the cycle's tilt during the lift (no epsilon
             sample then).
+        past_target: Whether the object has rolled past the target since the roll last
+            started from rest (PalmExpert with ``roll_back``: a flat palm on every face then).
     """
 
     tracker: CycleTracker
@@ -135,6 +137,7 @@ class TiltEpisode:
     restarts: int = 0
     log: list[LoggedCycle] = field(default_factory=list)
     landing_tilt: float | None = None
+    past_target: bool = False
 
 
 class TiltPolicy(EpisodePolicy[TiltEpisode]):
@@ -344,9 +347,14 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
             elif (
                 self.roll_back
                 and not event.first
-                and event.landing_face == (target + direction) % self.n_faces
+                and (
+                    episode.past_target or event.landing_face == (target + direction) % self.n_faces
+                )
             ):
-                episode.theta = 0.0  # past the target: a flat palm brakes the most
+                # Past the target: a flat palm brakes the most, on every face until the object
+                # stops (rolling on round to the target again runs off the hand).
+                episode.theta = 0.0
+                episode.past_target = True
             else:
                 episode.theta = direction * self._cycle_tilt(
                     event,
@@ -356,6 +364,8 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
                     self.epsilon_estimate(episode, event.landing_face),
                     tracker.noise_free,
                 )
+            if event.first:
+                episode.past_target = False
             episode.log.append(LoggedCycle(state.kinetic_energy, event, episode.theta))
             episode.landing_tilt = None
         return episode.theta
@@ -481,8 +491,10 @@ class PalmExpert(TiltPolicy):
             calibrated offline by ``benchmarks.epsilon_loop``).
         margins: Margins of the tilt rule.
         velocity_window: Poses differenced for velocities.
-        roll_back: Lay the palm flat when the object rolls on past the target, and once it
-            rests one face too far, tip it back the other way onto the target. False keeps
+        roll_back: Lay the palm flat once the object rolls on past the target, on every face
+            until it stops (rolling on round to the target again ran family prisms off the
+            hand), and once it rests one face too far, tip it back the other way onto the
+            target. False keeps
             rolling in the planned direction, as the paper's palm controller does (its
             fingers catch an overshoot).
         stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
