@@ -313,8 +313,10 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
                 episode.restarts += 1
                 direction = episode.direction
                 if self.roll_back:
-                    # From where it rests now; one face past the target, back the other way.
-                    past = state.resting_face == (target + direction) % self.n_faces
+                    # From where it rests now; past the target, back the other way first.
+                    past = episode.past_target or (
+                        state.resting_face == (target + direction) % self.n_faces
+                    )
                     direction = self.roll_direction(
                         state.resting_face,
                         target,
