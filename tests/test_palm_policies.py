@@ -386,3 +386,26 @@ def test_the_last_cycle_keeps_the_rest_margin_from_a_nearly_unstable_targets_tip
     event = CycleEvent(landing_face=2, first=False, energy=0.0)
     tilt = policy._cycle_tilt(event, 2, 0.5)
     assert tilt == pytest.approx(REST_MARGIN - back_tip, abs=1e-9)
+
+
+def test_an_object_rolled_two_faces_past_the_target_is_braked_flat_and_rolled_back() -> None:
+    # family:2026:0 tips off face 0 only at 0.98 rad and lands on the target face 1 with the
+    # palm still steep: it rolls on over faces 2 and 3. The palm lies flat on each face past
+    # the target (not the energy rule's roll on round to the target), and once the object
+    # rests on face 3 it is tipped back toward the wrist, not on forward.
+    env = gym.make(
+        "PalmRoll-v0",
+        prism="family:2026:0",
+        initial_face=0,
+        target_face=1,
+        roll_direction="forward",
+    )
+    policy = PalmExpert(env)
+    info = _episode(env, policy, seed=0)
+    log = [(event, theta) for _, event, theta in policy.episode_log()]
+    restart = next(k for k, (event, _) in enumerate(log) if k and event.first)
+    rolled = log[1:restart]
+    assert [event.landing_face for event, _ in rolled] == [1, 2, 3]
+    assert all(theta == 0.0 for event, theta in rolled if event.landing_face != 1)
+    assert log[restart][0].backward and log[restart][0].landing_face == 3
+    assert info["is_success"]
