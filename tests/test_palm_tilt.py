@@ -545,7 +545,7 @@ def test_bad_decision_inputs_are_rejected_by_name(kwargs, name):
 def test_bad_mass_and_gravity_are_rejected_by_name():
     with pytest.raises(ValueError, match="mass"):
         tilt_coefficients(0.1, 0.1, 0.5, 0.5, 0.5, 0.0, 0.0, G)
-    with pytest.raises(ValueError, match="g=-9.81 is not allowed"):
+    with pytest.raises(ValueError, match=r"g=-9\.81 is not allowed"):
         lift_energy_cost(0.1, 0.5, 0.1, 1.0, -G)
     with pytest.raises(ValueError, match="theta"):
         drop_energy_gain(0.1, 0.5, 2.0, 1.0, G)
