@@ -24,7 +24,7 @@ from palm_roll_env.constants import SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.roll_plan import RollDirection, RollPlan, roll_plan
 
-__all__ = ["DropPlan", "plan_drop_spot"]
+__all__ = ["DropPlan", "plan_drop_spot", "shortest_roll"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,29 @@ def _margin(plan: RollPlan) -> float:
     return lo - SUPPORT_START
 
 
+def shortest_roll(
+    prism: PrismSpec, face: int, target: int, spot: tuple[float, float] | None
+) -> RollPlan:
+    """The palm roll from ``face`` to ``target`` over the fewest faces that fits the hand.
+
+    Both directions are planned from ``spot`` (hand x, z of the centre of mass; None: the
+    plan's default start); of the reachable ones the one with fewer contact cycles, forward
+    on a tie. When neither is reachable, :func:`palm_roll_env.roll_plan.roll_plan`'s own
+    choice (its message says why). The palm expert's own rule (forward whenever that fits)
+    rolled the family's many-faced prisms four or five faces forward where one to three
+    faces back would do, and the long rolls ran off the fingertips
+    (docs/notes/full_expert.md).
+
+    Raises:
+        ValueError: ``roll_plan`` refuses the arguments (a face out of range, a bad spot).
+    """
+    plans = [roll_plan(prism, face, target, spot, direction=d) for d in RollDirection]
+    reachable = [p for p in plans if p.reachable]
+    if not reachable:
+        return roll_plan(prism, face, target, spot)
+    return min(reachable, key=lambda p: (p.n_cycles, p.direction is not RollDirection.FORWARD))
+
+
 def plan_drop_spot(
     prism: PrismSpec,
     landing_face: int,
@@ -60,7 +83,8 @@ def plan_drop_spot(
     reach: tuple[float, float],
     step: float = 0.005,
 ) -> DropPlan:
-    """The drop spot for a roll from ``landing_face`` to ``target_face``.
+    """The drop spot for a roll from ``landing_face`` to ``target_face``
+    (:func:`shortest_roll` from each spot tried).
 
     Args:
         prism: The object (the prior's).
@@ -86,7 +110,7 @@ def plan_drop_spot(
     best: DropPlan | None = None
     for z in np.arange(low, high + 0.5 * step, step):
         spot = (float(default[0]), float(min(z, high)))
-        plan = roll_plan(prism, landing_face, target_face, spot)
+        plan = shortest_roll(prism, landing_face, target_face, spot)
         if not plan.reachable:
             continue
         margin = _margin(plan)

@@ -30,7 +30,8 @@ machine over the :class:`Phase` members, in this order:
    the knuckles sank and tumbled off sideways), and the thumb lies down flat in the palm
    plane (raised, it touched an object rolled toward the wrist, which then counted as held).
 7. ``ROLL`` -- the palm expert's tilt each contact cycle
-   (:class:`controllers.palm_policies.PalmExpert`), with the finger corrections
+   (:class:`controllers.palm_policies.PalmExpert`; :class:`ShortestRollExpert` starts the
+   roll in the direction over the fewest faces that fits the hand), with the finger corrections
    (:mod:`controllers.finger_corrections`) until the object rests on the target face.
 
 Each phase has one handler method: it reads the observation and the episode's state
@@ -60,7 +61,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.drop_plan import DropPlan, plan_drop_spot
+from controllers.drop_plan import DropPlan, plan_drop_spot, shortest_roll
 from controllers.episode_batch import EpisodePolicy
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
@@ -87,7 +88,14 @@ from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.roll_plan import RollDirection
 from palm_roll_env.vision import estimate_pose
 
-__all__ = ["ExpertEpisode", "ExpertPolicy", "Phase", "PhaseStep", "ReleaseCause"]
+__all__ = [
+    "ExpertEpisode",
+    "ExpertPolicy",
+    "Phase",
+    "PhaseStep",
+    "ReleaseCause",
+    "ShortestRollExpert",
+]
 
 FloatArray = NDArray[np.float64]
 Joints = dict[str, float]
@@ -218,6 +226,35 @@ class PhaseStep:
     next_start: Joints | None = None
 
 
+class ShortestRollExpert(PalmExpert):
+    """The palm expert that starts each roll in the direction over the fewest faces.
+
+    :meth:`roll_direction` without a preferred direction (the plan at a roll's start) takes
+    :func:`controllers.drop_plan.shortest_roll`: of the directions that fit the hand, the one
+    over fewer faces, forward on a tie; the drop spot is planned for the same roll. A restart
+    during the roll (given a preferred direction) and a start from which no direction fits
+    keep :class:`~controllers.palm_policies.PalmExpert`'s rule. On the catalogue's prisms
+    both rules choose alike from every landing face and spot in the drop's reach.
+    """
+
+    def roll_direction(
+        self,
+        face: int,
+        target: int,
+        spot: tuple[float, float] | None = None,
+        prefer: int | None = None,
+    ) -> int:
+        """+1 toward the fingertips, -1 toward the wrist (see the class docstring)."""
+        if prefer is None and face != target:
+            try:
+                plan = shortest_roll(self.prism, face, target, spot)
+            except ValueError:  # a spot the plan refuses: the palm expert's tip test
+                plan = None
+            if plan is not None and plan.reachable:
+                return plan.direction.sign
+        return super().roll_direction(face, target, spot, prefer)
+
+
 def _smooth(s: float) -> float:
     """Smooth 0..1 ramp (cubic)."""
     s = min(max(s, 0.0), 1.0)
@@ -276,7 +313,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         self.corrections = corrections
         self.layout = ObservationLayout(len(self.prior.tracked_corners))
         self.kin = HandKinematics()
-        self.palm = PalmExpert(env, epsilon=epsilon)
+        self.palm = ShortestRollExpert(env, epsilon=epsilon)
         self.grip_force = grip_force
         self._kp = dict(zip(self.kin.actuated_joints, self.kin.kp.tolist(), strict=True))
         spot = getattr(base, "drop_spot", None)

@@ -357,3 +357,20 @@ def test_the_config_refuses_a_phase_time_that_is_not_positive() -> None:
         ExpertConfig(turn_time=-1.0)
     with pytest.raises(ValueError, match=r"held_gain must be in \(0, 1\], got 0.0"):
         ExpertConfig(held_gain=0.0)
+
+
+def test_the_roll_starts_over_the_fewest_faces_and_restarts_as_the_palm_expert_does() -> None:
+    # family:568948:3 resting on face 4 at hand z 1.8 cm, target face 1: three faces back or
+    # five forward, both fit; the palm expert's rule rolls forward.
+    env = gym.make("palm_roll_env:GraspRoll-v0", prism="family:568948:3", target_face=1)
+    try:
+        policy = ExpertPolicy(env, epsilon="impact")
+        reference = PalmExpert(env, epsilon="impact")
+        spot = (0.0, 0.018)
+        assert reference.roll_direction(4, 1, spot) == 1
+        assert policy.palm.roll_direction(4, 1, spot) == -1
+        # A restart names the direction it prefers: the palm expert's rule decides.
+        assert policy.palm.roll_direction(4, 1, spot, prefer=1) == 1
+        assert policy.palm.roll_direction(1, 1, spot) == reference.roll_direction(1, 1, spot)
+    finally:
+        env.close()
