@@ -4,7 +4,8 @@
   its cross-section (a non-convex prism is held on its hull faces) whose outward normals are
   within :data:`OPPOSING_TOLERANCE` of antiparallel -- with their widths, and
   :func:`choose_grasp_faces` the pair the grasp uses for an object orientation: across the
-  hand and its width within the thumb-finger span :data:`GRASP_SPAN`. When no pair qualifies
+  hand and its width within the thumb-finger span :data:`GRASP_SPAN`, the two faces facing
+  each other over most of their length (:data:`MIN_OVERLAP`). When no pair qualifies
   it raises :class:`NoGraspError` (a ``ValueError``) naming the widths, why each pair fails,
   and the span. A hull face over a concavity (the star's) is held all the same: the
   fingertip presses into the notch against the two sides.
@@ -42,6 +43,7 @@ from palm_roll_env.prism import PrismSpec
 
 __all__ = [
     "GRASP_SPAN",
+    "MIN_OVERLAP",
     "OPPOSING_TOLERANCE",
     "FacePair",
     "GraspPlan",
@@ -71,6 +73,13 @@ OPPOSING_TOLERANCE = math.radians(45.0)
 #: The pinch line of a usable pair is within this angle (rad) of the hand's z axis (the
 #: thumb-finger direction of the palm-down hand over the table).
 ACROSS_TOLERANCE = math.radians(50.0)
+#: The grasp keeps a pair only if its two faces face each other over at least this share of
+#: the shorter one (:attr:`FacePair.overlap`), while another pair does better. family:2026:1
+#: (six faces, 0.9 kg) was held on faces 1 and 4, 1.6 and 1.3 cm long, that face each other
+#: over 42 % of the shorter: the thumb pressed 1.4 cm below the fingers, the object turned
+#: 30 deg in the lift and fell out in the turn (6 of 6 episodes); on faces 2 and 5 (100 %) it
+#: is held (docs/notes/full_expert.md). Every catalogue pair faces fully (100 %).
+MIN_OVERLAP = 0.5
 #: A starting posture of the grasp IK with the fingers bent at the middle joints, so that the
 #: solution holds the object close to the palm. It does not hold the cube when lifting (the
 #: fingertips meet the faces end-on): kept for experiments, not the default.
@@ -152,6 +161,10 @@ class FacePair:
         across: Cosine of the angle between the pinch line and the hand's z axis (1 when no
             orientation is given).
         rejection: Why the grasp cannot use the pair; None when it can.
+        overlap: Share (0-1) of the shorter face that faces the other: both faces projected
+            onto the line across the pinch line (in the cross-section), the length common to
+            both over the shorter projection. 1 for parallel faces one over the other; near 0
+            when the pinch line meets one face only at its end.
     """
 
     finger: int
@@ -160,6 +173,7 @@ class FacePair:
     opening: float
     across: float
     rejection: PairRejection | None
+    overlap: float = 1.0
 
     def describe(self) -> str:
         """One line: the faces, their width, and why they fail (if they do)."""
@@ -231,8 +245,21 @@ def grasp_pairs(
             elif width < span[0]:
                 rejection = PairRejection.TOO_NARROW
             opening = math.acos(min(cos_open, 1.0))
-            pairs.append(FacePair(finger, thumb, width, opening, across, rejection))
+            overlap = _facing_share(prism, i, j, pinch)
+            pairs.append(FacePair(finger, thumb, width, opening, across, rejection, overlap))
     return pairs
+
+
+def _facing_share(prism: PrismSpec, a: int, b: int, pinch: FloatArray) -> float:
+    """:attr:`FacePair.overlap` of faces ``a`` and ``b`` whose pinch line is ``pinch``."""
+    across = np.array([-pinch[1], pinch[0]])
+    spans = []
+    for face in (prism.faces[a], prism.faces[b]):
+        ends = sorted((float(face.r0 @ across), float(face.r1 @ across)))
+        spans.append(ends)
+    common = min(spans[0][1], spans[1][1]) - max(spans[0][0], spans[1][0])
+    shorter = min(hi - lo for lo, hi in spans)
+    return max(common, 0.0) / shorter if shorter > 0.0 else 0.0
 
 
 def choose_grasp_faces(
@@ -247,7 +274,9 @@ def choose_grasp_faces(
     The face facing most along the hand's z axis ``axis`` and the one facing most against it
     (world outward normals), when :func:`grasp_pairs` accepts that pair; else, of the pairs it
     accepts, the one with the largest ``(n_finger - n_thumb) . axis`` (the first in face order
-    on a tie).
+    on a tie). When the two faces of that choice face each other over less than
+    :data:`MIN_OVERLAP` of the shorter one, the accepted pair that faces most instead, if it
+    faces more.
 
     Returns (finger face, thumb face): the middle and ring fingers go on the first.
 
@@ -262,10 +291,14 @@ def choose_grasp_faces(
     normals = np.array([rot @ np.array([0.0, f.normal[0], f.normal[1]]) for f in prism.faces])
     along = normals @ axis
     extreme = (int(np.argmax(along)), int(np.argmin(along)))
-    if any((p.finger, p.thumb) == extreme for p in usable):
-        return extreme
-    best = max(usable, key=lambda p: float(along[p.finger] - along[p.thumb]))
-    return best.finger, best.thumb
+    chosen = next((p for p in usable if (p.finger, p.thumb) == extreme), None)
+    if chosen is None:
+        chosen = max(usable, key=lambda p: float(along[p.finger] - along[p.thumb]))
+    if chosen.overlap < MIN_OVERLAP:
+        facing = max(usable, key=lambda p: p.overlap)
+        if facing.overlap > chosen.overlap:
+            chosen = facing
+    return chosen.finger, chosen.thumb
 
 
 def _face_point(prism: PrismSpec, face: int, pos: FloatArray, rot: FloatArray) -> FloatArray:

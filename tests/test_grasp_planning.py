@@ -13,6 +13,7 @@ from controllers.expert_policy import ExpertPolicy
 from controllers.grasp import (
     ACROSS_TOLERANCE,
     GRASP_SPAN,
+    MIN_OVERLAP,
     OPPOSING_TOLERANCE,
     NoGraspError,
     PairRejection,
@@ -20,8 +21,10 @@ from controllers.grasp import (
     plan_grasp,
 )
 from controllers.hand_kinematics import HandKinematics
+from palm_roll_env.catalogue import get_prism, prism_names
 from palm_roll_env.constants import ARM_JOINTS
 from palm_roll_env.prism import PrismSpec
+from palm_roll_env.prism_family import prism_by_name
 
 
 def _regular(k: int, radius: float, turn: float) -> list[tuple[float, float]]:
@@ -149,3 +152,33 @@ def test_the_non_convex_prism_is_held_on_its_hull_faces() -> None:
     hull = {tuple(np.round(f.normal, 9)) for f in spec.faces}
     assert all(tuple(np.round(spec.faces[k].normal, 9)) in hull for k in plan.faces)
     assert spec.n_faces == 5 and not spec.is_convex  # the notch is bridged by one hull face
+
+
+def test_a_pair_whose_faces_barely_face_each_other_has_a_small_overlap() -> None:
+    # A parallelogram: its 2 cm bottom and top faces are parallel but shifted 1.8 cm apart
+    # along themselves, so only 2 mm of either faces the other; the rectangle's faces fully.
+    sheared = PrismSpec(
+        [(0.0, 0.0), (0.02, 0.0), (0.038, 0.015), (0.018, 0.015)], length=0.04, mass=0.3
+    )
+    pairs = {frozenset((p.finger, p.thumb)): p for p in grasp_pairs(sheared)}
+    bottom_top = pairs[frozenset((1, 3))]  # face 1 the top, face 3 the bottom
+    assert bottom_top.opening == pytest.approx(0.0)
+    assert bottom_top.overlap == pytest.approx(0.1)
+    assert all(p.overlap == pytest.approx(1.0) for p in grasp_pairs(RECTANGLE))
+
+
+def test_a_grasp_on_faces_that_barely_face_each_other_gives_way_to_one_that_faces() -> None:
+    # family:2026:1 on face 0: the extremes along the hand, faces 1 and 4, face each other
+    # over 42 % of the shorter (it fell out of that grasp in the turn); faces 2 and 5 fully.
+    pairs = grasp_pairs(prism_by_name("family:2026:1"))
+    old = next(p for p in pairs if {p.finger, p.thumb} == {1, 4})
+    assert old.rejection is None and old.overlap < MIN_OVERLAP
+    plan, spec, _, _ = _plan_on_table("family:2026:1")
+    assert set(plan.faces) == {2, 5}
+    chosen = next(p for p in grasp_pairs(spec) if {p.finger, p.thumb} == set(plan.faces))
+    assert chosen.overlap == pytest.approx(1.0) and chosen.rejection is None
+
+
+def test_every_catalogue_pair_faces_fully_so_the_overlap_rule_leaves_their_grasps() -> None:
+    for name in prism_names():
+        assert all(p.overlap == pytest.approx(1.0) for p in grasp_pairs(get_prism(name))), name
