@@ -84,6 +84,15 @@ class ExpertConfig:
         level_time: Duration (s) in which the palm levels again while the object settles.
         align_time: Duration (s) in which the fingers' side joints straighten and the thumb
             lies down after the object has settled on the palm (``ALIGN``).
+        landing_wall: Bend (rad) of the four fingers' knuckle joints J3 while the dropped
+            object settles, when it is seen wholly before the knuckle line as ``SETTLE``
+            begins (the object about to land): the raised fingers wall the palm's fingertip
+            edge, and an object that rolls on from its landing (the family's nearly round
+            prisms rolled one to four faces toward the fingertips) rolls back onto the palm;
+            ``ALIGN`` lowers them.
+            0 switches it off. 0.5 rad on family seed 2026 (56 episodes, no noise): 33
+            successes and 7 drops against 31 and 14 without (docs/notes/full_expert.md).
+        landing_wall_time: Duration (s) of the fingers' rise to ``landing_wall``.
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.
         settle_speed: The dropped object is settled on the palm below this estimated speed
@@ -120,6 +129,8 @@ class ExpertConfig:
     release_time: float = 0.1
     level_time: float = 0.3
     align_time: float = 0.3
+    landing_wall: float = 0.5
+    landing_wall_time: float = 0.05
     approach_height: float = 0.04
     lift_height: float = 0.10
     settle_speed: float = 0.01
@@ -139,6 +150,7 @@ class ExpertConfig:
             "release_time",
             "level_time",
             "align_time",
+            "landing_wall_time",
             "transport_step",
             "transport_speed",
         ):
@@ -147,6 +159,7 @@ class ExpertConfig:
                 raise ValueError(f"ExpertConfig.{name} must be a finite number > 0, got {value!r}")
         for name in (
             "grasp_depth",
+            "landing_wall",
             "drop_tilt",
             "transport_ik_tolerance",
             "drop_tolerance",

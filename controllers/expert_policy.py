@@ -23,8 +23,12 @@ machine over the :class:`Phase` members, in this order:
    the hand slides along its palm plane by what the transport left over; the palm levels
    during the fall unless the held object is turned toward the next face
    (:meth:`ExpertPolicy.keeps_tilt`).
-5. ``SETTLE`` -- the palm levels until the object rests on it.
-6. ``ALIGN`` -- the middle and ring fingers' side joints J4, splayed apart by the grasp,
+5. ``SETTLE`` -- the palm levels until the object rests on it; when the object is seen
+   wholly before the knuckle line as it lands, the four fingers rise at their knuckles
+   (J3), a wall against which an object that rolls on from its landing rolls back onto
+   the palm.
+6. ``ALIGN`` -- the four fingers' knuckle joints lie flat again, and the middle and ring
+   fingers' side joints J4, splayed apart by the grasp,
    return to straight, so that the straight fingers beyond the knuckles make one support
    again (splayed, they left a gap under the hand's middle into which an object rolled over
    the knuckles sank and tumbled off sideways), and the thumb lies down flat in the palm
@@ -109,6 +113,8 @@ _FINGER_FLEXION = tuple(
 _THUMB = tuple(j for j in HAND_JOINTS if j.startswith("TH"))
 #: The four fingers' side joints J4 (the grasp splays the middle and ring fingers' apart).
 _SIDE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "4")
+#: The four fingers' knuckle joints J3: raised as a wall while the dropped object settles.
+_KNUCKLES = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "3")
 
 
 class Phase(str, Enum):
@@ -167,6 +173,8 @@ class ExpertEpisode:
         slide: Hand-frame slide (m) of the hand during the release.
         keep_tilt: Whether the palm keeps its drop tilt through the landing.
         rest: Time (s) the dropped object has been seen still in ``SETTLE``.
+        wall: Whether the fingers rise as a wall in ``SETTLE`` (decided at its first step:
+            the object seen wholly before the knuckle line); None before.
         last_com: Estimated object position at the previous ``SETTLE`` step.
         bend: Overshoot bend (rad) of the four fingers' J3 while rolling.
         push: The finger pushing against a deviation while rolling (None: none).
@@ -196,6 +204,7 @@ class ExpertEpisode:
     slide: FloatArray = field(default_factory=lambda: np.zeros(3))
     keep_tilt: bool = True
     rest: float = 0.0
+    wall: bool | None = None
     last_com: FloatArray | None = None
     bend: float = 0.0
     push: str | None = None
@@ -517,12 +526,26 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         """Level the palm (if it kept its tilt through the landing) until the object has been
         still for ``settle_time`` (or ``settle_timeout``); then the fingers align.
 
-        Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg (face 1),
-        from where the roll overshot the target face.
+        When the object is seen wholly before the knuckle line at the first step, as it
+        lands (:func:`controllers.finger_corrections.over_fingers` of the vision estimate),
+        the four fingers' knuckle joints J3 rise by the config's ``landing_wall`` meanwhile
+        (deciding later, once it is seen within 8 mm of the palm, the fingers rose too late: 30
+        of 56 on family seed 2026 against 33): the
+        family's nearly round prisms rolled on from their landing over the knuckles and the
+        fingers. Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg
+        (face 1), from where the roll overshot the target face.
         """
         cfg = self.config
         goal = {**ep.start, "mount_tilt": 0.0}
         target = _blend(ep.start, goal, _smooth(ep.t / cfg.level_time))
+        if ep.wall is None:
+            palm_pos, palm_rot = self.layout.palm_pose(obs)
+            corners = (palm_rot.T @ (self.layout.vision(obs) - palm_pos).T).T
+            ep.wall = cfg.landing_wall > 0.0 and not over_fingers(corners)
+        if ep.wall:
+            rise = cfg.landing_wall * _smooth(ep.t / cfg.landing_wall_time)
+            for j in _KNUCKLES:
+                target[j] = ep.start[j] + rise
         pos, _ = self._object_pose(obs)
         last, ep.last_com = ep.last_com, pos
         speed = 0.0 if last is None else float(np.linalg.norm(pos - last)) / self.dt
@@ -532,10 +555,11 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         return PhaseStep(target, Phase.ALIGN)
 
     def _align(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
-        """Bring the side joints J4 of the fingers back to straight and lay the thumb flat
-        (every thumb joint at 0, PalmRoll-v0's start) over ``align_time`` while the object
-        rests on the palm; then the palm expert starts anew."""
-        goal = {**ep.start, **{j: 0.0 for j in _SIDE_JOINTS + _THUMB}}
+        """Bring the side joints J4 of the fingers back to straight, lower the knuckle joints
+        J3 (raised as a wall in ``SETTLE``) and lay the thumb flat (every thumb joint at 0,
+        PalmRoll-v0's start) over ``align_time`` while the object rests on the palm; then the
+        palm expert starts anew."""
+        goal = {**ep.start, **{j: 0.0 for j in _SIDE_JOINTS + _KNUCKLES + _THUMB}}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.align_time))
         if ep.t < self.config.align_time:
             return PhaseStep(target)

@@ -197,6 +197,55 @@ def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
     assert policy.decide(episode, obs["observation"]).next_phase is Phase.ALIGN
 
 
+def test_settle_raises_the_fingers_as_a_wall_when_the_object_lands_before_the_knuckles(
+    palm: Any,
+) -> None:
+    env, policy, obs = palm  # the cube at PalmRoll-v0's start, near the palm's wrist edge
+    episode = _episode(policy, obs)
+    episode.enter(Phase.SETTLE, episode.start)
+    episode.t = CFG.landing_wall_time
+    step = policy.decide(episode, obs["observation"])
+    assert episode.wall is True
+    for f in ("FF", "MF", "RF", "LF"):
+        assert step.targets[f"{f}J3"] == pytest.approx(episode.start[f"{f}J3"] + CFG.landing_wall)
+    # Decided once: seen over the fingers later, the wall stays up until ALIGN.
+    _, palm_rot = policy.layout.palm_pose(obs["observation"])
+    beyond = _turned(env, obs["observation"], palm_rot @ np.array([0.0, 0.0, 0.08]))
+    assert policy.decide(episode, beyond).targets["MFJ3"] == step.targets["MFJ3"]
+
+
+def test_settle_raises_no_wall_under_an_object_over_the_fingers_or_when_switched_off(
+    palm: Any,
+) -> None:
+    env, policy, obs = palm
+    _, palm_rot = policy.layout.palm_pose(obs["observation"])
+    beyond = _turned(env, obs["observation"], palm_rot @ np.array([0.0, 0.0, 0.08]))
+    episode = _episode(policy, obs)
+    episode.enter(Phase.SETTLE, episode.start)
+    episode.t = CFG.landing_wall_time
+    step = policy.decide(episode, beyond)
+    assert episode.wall is False
+    assert all(step.targets[f"{f}J3"] == episode.start[f"{f}J3"] for f in ("FF", "MF", "RF", "LF"))
+    off = ExpertPolicy(env, epsilon="impact", config=ExpertConfig(landing_wall=0.0))
+    quiet = _episode(off, obs)
+    quiet.enter(Phase.SETTLE, quiet.start)
+    quiet.t = CFG.landing_wall_time
+    assert off.decide(quiet, obs["observation"]).targets["MFJ3"] == quiet.start["MFJ3"]
+    assert quiet.wall is False
+
+
+def test_align_lowers_the_raised_knuckles(palm: Any) -> None:
+    _, policy, obs = palm
+    episode = _episode(policy, obs)
+    raised = {**episode.start, **{f"{f}J3": 0.5 for f in ("FF", "MF", "RF", "LF")}}
+    episode.enter(Phase.ALIGN, raised)
+    episode.t = 0.5 * CFG.align_time
+    assert 0.0 < policy.decide(episode, obs["observation"]).targets["LFJ3"] < 0.5
+    episode.t = CFG.align_time
+    done = policy.decide(episode, obs["observation"])
+    assert all(done.targets[f"{f}J3"] == 0.0 for f in ("FF", "MF", "RF", "LF"))
+
+
 def test_align_straightens_the_splayed_side_joints_then_hands_over_to_a_new_roll(
     palm: Any,
 ) -> None:
