@@ -90,7 +90,7 @@ from controllers.vision_filter import CornerAverage, HeldCorners
 from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.roll_plan import RollDirection
-from palm_roll_env.vision import estimate_pose
+from palm_roll_env.vision import PoseEstimator
 
 __all__ = [
     "ExpertEpisode",
@@ -321,6 +321,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         self.dt = float(base.dt)
         self.corrections = corrections
         self.layout = ObservationLayout(len(self.prior.tracked_corners))
+        #: The rigid fit of the prior's tracked corners (the object's pose from the vision).
+        self._pose = PoseEstimator(self.prior.tracked_corners)
         self.kin = HandKinematics()
         self.palm = ShortestRollExpert(env, epsilon=epsilon)
         self.grip_force = grip_force
@@ -428,7 +430,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         return self._tilt_action(self.palm.tilt(episode.palm, obs))  # type: ignore[misc]
 
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return estimate_pose(self.prior.tracked_corners, self.layout.vision(obs))
+        return self._pose.pose(self.layout.vision(obs))
 
     def _yaw(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Turn the palm-down hand about the vertical; at the end plan the grasp from the
@@ -438,7 +440,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         ep.table.add(self.layout.vision(obs))
         if ep.t < self.config.yaw_time:
             return PhaseStep(target)
-        pos, rot = estimate_pose(self.prior.tracked_corners, ep.table.mean())
+        pos, rot = self._pose.pose(ep.table.mean())
         arm = np.array([target[j] for j in ARM_JOINTS])
         cfg = self.config
         ep.plan = plan_grasp(
@@ -639,7 +641,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         self.kin.set_joints(obs[blocks["hand_qpos"]], obs[blocks["arm_qpos"]])
         palm_pos, palm_rot = self.layout.palm_pose(obs)
         corners = ep.held.update(self.layout.vision(obs), palm_pos, palm_rot)
-        pos, rot = estimate_pose(self.prior.tracked_corners, corners)
+        pos, rot = self._pose.pose(corners)
         com = pos + rot @ self.prism.com
         ep.held_corners = (palm_rot.T @ (corners - palm_pos).T).T
         ep.held_com = palm_rot.T @ (com - palm_pos)

@@ -19,7 +19,6 @@ environments and the controllers use. Other point sets go through SciPy.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -84,14 +83,7 @@ def estimate_pose(
         )
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         raise ValueError("estimate_pose got NaN or inf among the points")
-    return _estimator(p.tobytes(), p.shape).pose(q)
-
-
-@functools.lru_cache(maxsize=16)
-def _estimator(points: bytes, shape: tuple[int, ...]) -> PoseEstimator:
-    """The (immutable) estimator of the model points given as bytes: estimate_pose is called
-    with the same few sets of model points over and over."""
-    return PoseEstimator(np.frombuffer(points).reshape(shape))
+    return PoseEstimator(p).pose(q)
 
 
 def _scipy_fit(
