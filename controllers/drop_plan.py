@@ -61,9 +61,8 @@ def shortest_roll(
     plan's default start); of the reachable ones the one with fewer contact cycles, forward
     on a tie. When neither is reachable, :func:`palm_roll_env.roll_plan.roll_plan`'s own
     choice (its message says why). The palm expert's own rule (forward whenever that fits)
-    rolled the family's many-faced prisms four or five faces forward where one to three
-    faces back would do, and the long rolls ran off the fingertips
-    (docs/notes/full_expert.md).
+    rolls many-faced prisms a long way forward where a few faces back would do, and long
+    rolls run off the fingertips (docs/notes/full_expert.md).
 
     Raises:
         ValueError: ``roll_plan`` refuses the arguments (a face out of range, a bad spot).

@@ -89,9 +89,8 @@ class ExpertConfig:
             begins (the object about to land): the raised fingers wall the palm's fingertip
             edge, and an object that rolls on from its landing (the family's nearly round
             prisms rolled one to four faces toward the fingertips) rolls back onto the palm;
-            ``ALIGN`` lowers them.
-            0 switches it off. 0.5 rad on family seed 2026 (56 episodes, no noise): 33
-            successes and 7 drops against 31 and 14 without (docs/notes/full_expert.md).
+            ``ALIGN`` lowers them. 0 switches it off (the measurements:
+            docs/notes/full_expert.md).
         landing_wall_time: Duration (s) of the fingers' rise to ``landing_wall``.
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.

@@ -432,6 +432,11 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
     def _object_pose(self, obs: FloatArray) -> tuple[FloatArray, FloatArray]:
         return self._pose.pose(self.layout.vision(obs))
 
+    def _corners_in_hand(self, obs: FloatArray) -> FloatArray:
+        """The vision's corners (k, 3) in the hand frame."""
+        palm_pos, palm_rot = self.layout.palm_pose(obs)
+        return (palm_rot.T @ (self.layout.vision(obs) - palm_pos).T).T
+
     def _yaw(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Turn the palm-down hand about the vertical; at the end plan the grasp from the
         corners averaged meanwhile (the object rests on the table)."""
@@ -530,20 +535,17 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
 
         When the object is seen wholly before the knuckle line at the first step, as it
         lands (:func:`controllers.finger_corrections.over_fingers` of the vision estimate),
-        the four fingers' knuckle joints J3 rise by the config's ``landing_wall`` meanwhile
-        (deciding later, once it is seen within 8 mm of the palm, the fingers rose too late: 30
-        of 56 on family seed 2026 against 33): the
-        family's nearly round prisms rolled on from their landing over the knuckles and the
-        fingers. Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg
-        (face 1), from where the roll overshot the target face.
+        the four fingers' knuckle joints J3 rise by the config's ``landing_wall`` meanwhile:
+        the family's nearly round prisms rolled on from their landing over the knuckles and
+        the fingers (decided later, the fingers rose too late; docs/notes/full_expert.md).
+        Tilted fingertips-up, the palm tipped a landed trapezoid back onto its leg (face 1),
+        from where the roll overshot the target face.
         """
         cfg = self.config
         goal = {**ep.start, "mount_tilt": 0.0}
         target = _blend(ep.start, goal, _smooth(ep.t / cfg.level_time))
         if ep.wall is None:
-            palm_pos, palm_rot = self.layout.palm_pose(obs)
-            corners = (palm_rot.T @ (self.layout.vision(obs) - palm_pos).T).T
-            ep.wall = cfg.landing_wall > 0.0 and not over_fingers(corners)
+            ep.wall = cfg.landing_wall > 0.0 and not over_fingers(self._corners_in_hand(obs))
         if ep.wall:
             rise = cfg.landing_wall * _smooth(ep.t / cfg.landing_wall_time)
             for j in _KNUCKLES:
@@ -609,9 +611,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         state = tracker.state
         if state is not None:
             rot_in_hand = state.palm_rot.T @ state.rot
-            corners = (
-                state.palm_rot.T @ (self.layout.vision(obs) - obs[self.layout.blocks["palm_pos"]]).T
-            ).T
+            corners = self._corners_in_hand(obs)
             choice = None
             if not over_fingers(corners):
                 choice = correction_finger(deviation_about_y(rot_in_hand), corners)

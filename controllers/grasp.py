@@ -74,11 +74,10 @@ OPPOSING_TOLERANCE = math.radians(45.0)
 #: thumb-finger direction of the palm-down hand over the table).
 ACROSS_TOLERANCE = math.radians(50.0)
 #: The grasp keeps a pair only if its two faces face each other over at least this share of
-#: the shorter one (:attr:`FacePair.overlap`), while another pair does better. family:2026:1
-#: (six faces, 0.9 kg) was held on faces 1 and 4, 1.6 and 1.3 cm long, that face each other
-#: over 42 % of the shorter: the thumb pressed 1.4 cm below the fingers, the object turned
-#: 30 deg in the lift and fell out in the turn (6 of 6 episodes); on faces 2 and 5 (100 %) it
-#: is held (docs/notes/full_expert.md). Every catalogue pair faces fully (100 %).
+#: the shorter one (:attr:`FacePair.overlap`), while another pair does better: held on two
+#: faces that barely face each other, the thumb presses below the fingers and the object
+#: turns out of the grasp in the lift (docs/notes/full_expert.md). Every catalogue pair faces
+#: fully.
 MIN_OVERLAP = 0.5
 #: A starting posture of the grasp IK with the fingers bent at the middle joints, so that the
 #: solution holds the object close to the palm. It does not hold the cube when lifting (the

@@ -78,9 +78,9 @@ TIP_START = 0.02
 #: turns back as soon as a flick with that share of the energy lifts the object to the apex
 #: (the palm's turn back lifts it off the face), instead of waiting for it to lift.
 RIDE_SHARE = 0.3
-#: How far (rad) the palm keeps from tipping the object off the target face it rests on.
-#: 0.4: with 0.2 the landing's rebound rocked family prisms whose centre of mass lies near
-#: one end of the target face back over that end.
+#: How far (rad) the palm keeps from tipping the object off the target face it rests on:
+#: the landing's rebound rocks a target face whose centre of mass lies near one end back
+#: over that end (docs/notes/palm_expert_generalization.md).
 REST_MARGIN = 0.4
 #: Largest uphill tilt (rad) with which the palm brakes a rolling object (see
 #: PalmExpert._cycle_tilt), and how far (rad) it stays from the tilt at which the landing
@@ -494,10 +494,9 @@ class PalmExpert(TiltPolicy):
         margins: Margins of the tilt rule.
         velocity_window: Poses differenced for velocities.
         roll_back: Lay the palm flat once the object rolls on past the target, on every face
-            until it stops (rolling on round to the target again ran family prisms off the
-            hand), and once it rests one face too far, tip it back the other way onto the
-            target. False keeps
-            rolling in the planned direction, as the paper's palm controller does (its
+            until it stops (rolling on round to the target again runs it off the hand), and
+            once it rests past the target, tip it back the other way onto the target. False
+            keeps rolling in the planned direction, as the paper's palm controller does (its
             fingers catch an overshoot).
         stop_at: Which stopping tilt the last cycle takes among those with E1 < 0:
             ``"flat"`` (default) the one nearest a flat palm, the most braking;
