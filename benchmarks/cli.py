@@ -3,6 +3,7 @@
 ::
 
     palm-roll-bench evaluate --preset palm --seeds 10 --workers 8 --out results.jsonl
+    palm-roll-bench evaluate --preset grasp-generalization --family-seed 7 --family-size 10
     palm-roll-bench evaluate --controllers expert naive --prisms cube star --faces 1 2 \\
         --masses 0.1 1.0 --seeds 5 --csv results.csv
     palm-roll-bench report --results results.jsonl [--out table.md]
@@ -39,6 +40,7 @@ from benchmarks.grid import (
     GENERALIZATION_FAMILY_SEED,
     GENERALIZATION_FAMILY_SIZE,
     PRESET_CONTROLLERS,
+    PRESET_OPTIONS,
     PRESETS,
     Grid,
     preset_grid,
@@ -103,13 +105,15 @@ def _build_parser() -> _Parser:
         "--family-seed",
         type=non_negative_int,
         metavar="S",
-        help=f"--preset generalization: family seed ({GENERALIZATION_FAMILY_SEED})",
+        help=f"--preset generalization or grasp-generalization: family seed "
+        f"({GENERALIZATION_FAMILY_SEED})",
     )
     ev.add_argument(
         "--family-size",
         type=count,
         metavar="N",
-        help=f"--preset generalization: family prisms ({GENERALIZATION_FAMILY_SIZE})",
+        help=f"--preset generalization or grasp-generalization: family prisms "
+        f"({GENERALIZATION_FAMILY_SIZE})",
     )
     ev.add_argument(
         "--prisms",
@@ -147,7 +151,7 @@ def _build_parser() -> _Parser:
         type=count,
         metavar="N",
         help="seeds per cell (5; a preset's own: palm 10, comparison 20, generalization 1, "
-        "catalogue-faces 4)",
+        "grasp-generalization 1, catalogue-faces 4)",
     )
     ev.add_argument(
         "--first-seed", type=non_negative_int, default=0, metavar="S", help="first seed (0)"
@@ -264,9 +268,11 @@ def _grid(args: argparse.Namespace) -> Grid:
         else:
             _check(controllers)
         family = {"family_seed": args.family_seed, "family_size": args.family_size}
-        if args.preset != "generalization" and any(v is not None for v in family.values()):
+        family_presets = [name for name, opts in PRESET_OPTIONS.items() if "family_seed" in opts]
+        if args.preset not in family_presets and any(v is not None for v in family.values()):
             raise UsageError(
-                f"{PROG} evaluate: --family-seed and --family-size go with --preset generalization"
+                f"{PROG} evaluate: --family-seed and --family-size go with --preset "
+                f"{' or '.join(family_presets)}"
             )
         if args.seeds is None and args.first_seed != 0:
             raise UsageError(f"{PROG} evaluate: --first-seed with a preset needs --seeds N")

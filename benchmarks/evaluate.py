@@ -7,7 +7,9 @@ the columns of :data:`benchmarks.results.ROW_COLUMNS` (the cell's extra env keyw
 ``com_offset``; the table of :mod:`benchmarks.results` says what each means).
 
 Cells whose face pair the roll's plan rules out (:meth:`benchmarks.grid.Cell.refusal`, the
-env would raise ``UnreachableRollError``) are not run: :func:`run_grid` writes a row for each
+env would raise ``UnreachableRollError``) or whose controller cannot attempt the task (the
+full expert's grasp planner finds no grasp: "no_grasp", :meth:`benchmarks.grid.Cell.skip_reason`)
+are not run: :func:`run_grid` writes a row for each
 of their (cell, seed) episodes at once with ``end_reason`` "unreachable", the plan's reason in
 the extra column ``unreachable_reason`` (:data:`SKIP_COLUMN`; absent from other rows),
 ``success`` False, no steps, and counts them by reason on the progress stream
@@ -85,10 +87,10 @@ InfoCallback = Callable[[dict[str, Any]], None]
 
 
 def skipped_row(cell: Cell, seed: int) -> dict[str, Any] | None:
-    """The row of an episode skipped because its face pair is unreachable; None when the
-    cell's env accepts the pair (:meth:`benchmarks.grid.Cell.refusal`)."""
-    plan = cell.refusal()
-    if plan is None or plan.reason is None:
+    """The row of an episode skipped before running (its face pair unreachable, or no grasp
+    of its prism); None when the cell runs (:meth:`benchmarks.grid.Cell.skip_reason`)."""
+    reason = cell.skip_reason()
+    if reason is None:
         return None
     outcome = Outcome(
         success=False,
@@ -101,7 +103,7 @@ def skipped_row(cell: Cell, seed: int) -> dict[str, Any] | None:
         sim_unstable=False,
         wall_seconds=0.0,
     )
-    return ResultRow.of(cell, seed, outcome, plan.reason.value).as_dict()
+    return ResultRow.of(cell, seed, outcome, reason).as_dict()
 
 
 def make_env(cell: Cell) -> gym.Env[Any, Any]:
@@ -307,7 +309,7 @@ def run_grid(
     csv_file = None if csv_path is None else Path(csv_path)
     if json_file is not None and csv_file is not None and json_file.resolve() == csv_file.resolve():
         raise ValueError(f"the JSON-lines and CSV results files are the same file: {json_file}")
-    refused = {cell for cell in grid.cells if cell.refusal() is not None}
+    refused = {cell for cell in grid.cells if cell.skip_reason() is not None}
     columns = row_columns(grid.kwarg_names(), skips=bool(refused))
     tasks = grid.episodes()
     finished = Finished([], frozenset(), None, 0)

@@ -7,7 +7,8 @@ environment id and the keyword arguments given to ``gymnasium.make`` (``prism``,
 once per seed.
 
 Grids come from lists per axis (:func:`product_grid`, a cartesian product, as the command
-line builds them) or from a named preset (:data:`PRESETS`; ``"palm"`` is the paper's grid).
+line builds them) or from a named preset (:data:`PRESETS`; ``"palm"`` is the paper's grid,
+``"grasp-generalization"`` the family prisms on GraspRoll-v0).
 
 The controllers are named in :mod:`benchmarks.registry`.
 """
@@ -25,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.registry import controller_spec
+from controllers.grasp import landing_face
 from palm_roll_env.catalogue import prism_names
 from palm_roll_env.prism import PrismSpec
 from palm_roll_env.prism_family import family_name, prism_by_name
@@ -39,6 +41,8 @@ __all__ = [
     "GENERALIZATION_FAMILY_SIZE",
     "GENERALIZATION_NOISE",
     "GENERALIZATION_STOPS",
+    "GRASP_ENV_ID",
+    "GRASP_GENERALIZATION_CONTROLLERS",
     "PALM_CASES",
     "PALM_CONTROLLERS",
     "PALM_MASSES",
@@ -50,6 +54,7 @@ __all__ = [
     "catalogue_faces_grid",
     "comparison_grid",
     "generalization_grid",
+    "grasp_generalization_grid",
     "palm_grid",
     "prepare_controllers",
     "preset_grid",
@@ -58,6 +63,8 @@ __all__ = [
 ]
 
 DEFAULT_ENV_ID = "PalmRoll-v0"
+#: The environment of the grasp presets.
+GRASP_ENV_ID = "GraspRoll-v0"
 
 
 # --- cells and grids ------------------------------------------------------------------------
@@ -211,6 +218,21 @@ class Cell:
         if plan is None or env_class is None:
             return None
         return plan if env_class.refuses(plan) else None
+
+    def skip_reason(self) -> str | None:
+        """Why the grid skips the cell before running it, or None: the reason of the plan for
+        which its env refuses the face pair (:meth:`refusal`), else the reason its controller
+        cannot attempt the task (:attr:`benchmarks.registry.ControllerSpec.refuses`:
+        ``"no_grasp"`` when the full expert's grasp planner finds no grasp of the prism on its
+        table face)."""
+        plan = self.refusal()
+        if plan is not None and plan.reason is not None:
+            return plan.reason.value
+        refuses = controller_spec(self.controller).refuses
+        prior = None if refuses is None else self.prior()
+        if refuses is None or prior is None:
+            return None
+        return refuses(self.env_id, prior, self.kwargs)
 
     @property
     def faces(self) -> int:
@@ -554,6 +576,62 @@ def generalization_grid(
     return Grid(tuple(cells), seed_list(seeds))
 
 
+#: The controller of the grasp-generalization preset.
+GRASP_GENERALIZATION_CONTROLLERS: tuple[str, ...] = ("expert-grasp",)
+
+
+def grasp_generalization_grid(
+    controllers: Sequence[str] = GRASP_GENERALIZATION_CONTROLLERS,
+    seeds: int | Iterable[int] = 1,
+    *,
+    max_episode_steps: int | None = None,
+    family_seed: int = GENERALIZATION_FAMILY_SEED,
+    family_size: int = GENERALIZATION_FAMILY_SIZE,
+) -> Grid:
+    """The generalization preset's family prisms on GraspRoll-v0: grasped off the table,
+    dropped on the palm and rolled to the 1st, 2nd and 3rd face after the one that lands.
+
+    Prism i is ``family:<family_seed>:<i>``, i < ``family_size``; each rests on the table on
+    the lowest-numbered face it can rest on (``initial_face``). On GraspRoll-v0 that face is
+    only the table's: the roll after the drop starts from the face the grasp turns toward the
+    palm, the one on top on the table (:func:`controllers.grasp.landing_face`),
+    and the targets are the 1st, 2nd and 3rd face after it (rolling order) that the prism can
+    rest on (a target that comes back round to the landing face is not drawn); no
+    ``roll_direction`` (GraspRoll-v0 refuses one: the expert plans the roll once the object
+    has landed). Each at every :data:`GENERALIZATION_NOISE`: up to 6 configurations per prism
+    and controller. A prism the expert's grasp planner cannot hold on its table face stays
+    in the grid: :func:`benchmarks.evaluate.run_grid` skips it before running, counted as
+    "no_grasp" (:meth:`Cell.skip_reason`).
+    """
+    family_size = integer("family_size", family_size, minimum=1)
+    family_seed = integer("family_seed", family_seed, minimum=0)
+    controllers = _unique("controllers", controllers)
+    cells = []
+    for index in range(family_size):
+        name = family_name(family_seed, index)
+        prism = prism_by_name(name)
+        initial = next(f for f in range(prism.n_faces) if prism.is_stable(f))
+        landing = landing_face(prism, initial)
+        for stops, std, controller in itertools.product(
+            GENERALIZATION_STOPS, GENERALIZATION_NOISE, controllers
+        ):
+            target = _stop(prism, landing, stops, RollDirection.FORWARD)
+            if target is None:
+                continue
+            cells.append(
+                Cell.make(
+                    controller,
+                    GRASP_ENV_ID,
+                    max_episode_steps=max_episode_steps,
+                    prism=name,
+                    initial_face=initial,
+                    target_face=target,
+                    vision_noise_std=float(std),
+                )
+            )
+    return Grid(tuple(cells), seed_list(seeds))
+
+
 #: Faces each catalogue prism is rolled by the catalogue-faces preset.
 CATALOGUE_FACE_STEPS: tuple[int, ...] = (1, 2, 3)
 
@@ -611,16 +689,21 @@ PRESETS: dict[str, Callable[..., Grid]] = {
     "palm": palm_grid,
     "comparison": comparison_grid,
     "generalization": generalization_grid,
+    "grasp-generalization": grasp_generalization_grid,
     "catalogue-faces": catalogue_faces_grid,
 }
 PRESET_CONTROLLERS: dict[str, tuple[str, ...]] = {
     "palm": PALM_CONTROLLERS,
     "comparison": COMPARISON_CONTROLLERS,
     "generalization": ("expert",),
+    "grasp-generalization": GRASP_GENERALIZATION_CONTROLLERS,
     "catalogue-faces": ("expert",),
 }
 #: Options only some presets take (``preset_grid(..., **options)``), by preset.
-PRESET_OPTIONS: dict[str, tuple[str, ...]] = {"generalization": ("family_seed", "family_size")}
+PRESET_OPTIONS: dict[str, tuple[str, ...]] = {
+    "generalization": ("family_seed", "family_size"),
+    "grasp-generalization": ("family_seed", "family_size"),
+}
 
 
 def preset_grid(
@@ -635,7 +718,7 @@ def preset_grid(
     its own seeds (its builder's default count) unless ``seeds`` is given.
 
     ``options`` go to the preset's builder; only those of :data:`PRESET_OPTIONS` are allowed
-    (the generalization preset's ``family_seed`` and ``family_size``); a None one is dropped.
+    (the generalization presets' ``family_seed`` and ``family_size``); a None one is dropped.
     """
     try:
         builder = PRESETS[name]

@@ -27,6 +27,7 @@ from palm_roll_env.prism import PrismSpec
 
 __all__ = [
     "CONTROLLERS",
+    "NO_GRASP",
     "ControllerSpec",
     "ControllerUnavailableError",
     "Policy",
@@ -79,6 +80,10 @@ class ControllerSpec:
         env_kwargs: ``gymnasium.make`` keywords the controller's environment needs, as
             ``(name, value)`` pairs, laid over every cell's (``(("action_mode", "cycle"),)``
             for a controller that acts through cycle actions).
+        refuses: ``refuses(env_id, prior, env_kwargs)`` names why the controller cannot
+            attempt a task before running it (``"no_grasp"``: the full expert's grasp planner
+            finds no grasp of the prism on its table face), or None when it can; the grid
+            skips such cells and counts them by reason (:meth:`benchmarks.grid.Cell.skip_reason`).
     """
 
     factory: PolicyFactory
@@ -86,6 +91,7 @@ class ControllerSpec:
     check: Callable[[], None] | None = None
     prepare: Callable[[PrismSpec], None] | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
+    refuses: Callable[[str, PrismSpec, Mapping[str, Any]], str | None] | None = None
 
 
 def _calibration_function() -> Callable[[PrismSpec], Any]:
@@ -147,6 +153,29 @@ def _full_expert(corrections: bool) -> PolicyFactory:
     return factory
 
 
+#: The skip reason of a GraspRoll-v0 task whose prism the full expert's grasp cannot hold.
+NO_GRASP = "no_grasp"
+
+
+def _grasp_refusal(env_id: str, prior: PrismSpec, env_kwargs: Mapping[str, Any]) -> str | None:
+    """:data:`NO_GRASP` when the full expert would start palm-down over the table
+    (GraspRoll-v0) and its grasp planner finds no pair of opposing faces across the hand and
+    within its span as the prism rests on its initial face
+    (:func:`controllers.grasp.table_grasp`)."""
+    if env_id != "GraspRoll-v0":
+        return None
+    from controllers.expert_config import DEFAULT_EXPERT_CONFIG
+    from controllers.grasp import NoGraspError, table_grasp
+
+    try:
+        table_grasp(prior, int(env_kwargs.get("initial_face", 0)), DEFAULT_EXPERT_CONFIG.grasp_span)
+    except NoGraspError:
+        return NO_GRASP
+    except ValueError:  # not a face of the prism: the env says so when it is made
+        return None
+    return None
+
+
 def _naive(env: gym.Env[Any, Any]) -> Policy:
     from controllers.palm_policies import NaiveTilt
 
@@ -189,10 +218,14 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     ),
     # The full expert rolls with PalmExpert's online epsilon (its default).
     "expert-grasp": ControllerSpec(
-        _full_expert(True), "ExpertPolicy: grasp, turn, release, roll, finger corrections"
+        _full_expert(True),
+        "ExpertPolicy: grasp, turn, release, roll, finger corrections",
+        refuses=_grasp_refusal,
     ),
     "expert-grasp-nocorr": ControllerSpec(
-        _full_expert(False), "ExpertPolicy with the finger corrections switched off"
+        _full_expert(False),
+        "ExpertPolicy with the finger corrections switched off",
+        refuses=_grasp_refusal,
     ),
 }
 

@@ -26,8 +26,9 @@ sim_unstable        the simulation diverged (``info["sim_unstable"]`` on some st
 wall_seconds        wall-clock time of the episode (the only column that is not reproducible)
 ==================  =============================================================================
 
-A skipped episode's row (a face pair the roll's plan rules out) has ``end_reason``
-"unreachable" and the plan's reason in the extra column :data:`SKIP_COLUMN`.
+A skipped episode's row (a face pair the roll's plan rules out, or a prism the controller's
+grasp cannot hold) has ``end_reason`` "unreachable" and the reason (the plan's, or
+"no_grasp") in the extra column :data:`SKIP_COLUMN`.
 
 Files: a ``.csv`` file has a header of the columns, None as an empty field and sequences as
 JSON; any other file is JSON lines (one object a line). :func:`read_results` is the one
@@ -275,8 +276,8 @@ def skip_summary(rows: Sequence[Mapping[str, Any]]) -> str:
     total = sum(counts.values())
     by_reason = ", ".join(f"{reason} {n}" for reason, n in sorted(counts.items()))
     return (
-        f"skipped {total} episode(s) of {len(configs)} configuration(s) whose face pair the "
-        f"roll plan rules out: {by_reason}"
+        f"skipped {total} episode(s) of {len(configs)} configuration(s) that the roll plan "
+        f"rules out or no grasp holds: {by_reason}"
     )
 
 

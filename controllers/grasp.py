@@ -39,6 +39,7 @@ from controllers.force_distribution import (
 )
 from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
 from palm_roll_env.constants import GRAVITY
+from palm_roll_env.poses import object_pose_on_palm
 from palm_roll_env.prism import PrismSpec
 
 __all__ = [
@@ -49,11 +50,14 @@ __all__ = [
     "GraspPlan",
     "NoGraspError",
     "PairRejection",
+    "TableGrasp",
     "choose_grasp_faces",
     "grasp_pairs",
     "holding_torques",
+    "landing_face",
     "plan_grasp",
     "servo_targets_for_torques",
+    "table_grasp",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -298,6 +302,74 @@ def choose_grasp_faces(
         if facing.overlap > chosen.overlap:
             chosen = facing
     return chosen.finger, chosen.thumb
+
+
+#: The frame :func:`table_grasp` places the object on the table in: x along the joining edges,
+#: y up, as on a palm-up hand; in it the palm-down hand over the object after the expert's
+#: ``YAW`` (GraspRoll-v0) points its fingertips (hand z) along -z and its palm normal down.
+_TABLE_UP = np.array([0.0, 1.0, 0.0])
+_TABLE_TIPS = np.array([0.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class TableGrasp:
+    """The grasp of a prism resting on a face of the table under the palm-down hand.
+
+    Attributes:
+        table_face: The face the prism rests on on the table.
+        faces: (finger face, thumb face) :func:`choose_grasp_faces` takes there.
+        landing_face: The face turned toward the palm (the one on top on the table): the
+            face the held object is turned to land on when the hand is palm-up, where the
+            roll after the drop starts.
+    """
+
+    table_face: int
+    faces: tuple[int, int]
+    landing_face: int
+
+
+def table_grasp(
+    prism: PrismSpec,
+    table_face: int,
+    span: tuple[float, float] = GRASP_SPAN,
+    tolerance: float = OPPOSING_TOLERANCE,
+) -> TableGrasp:
+    """The grasp of ``prism`` resting unturned on ``table_face`` under the palm-down hand whose
+    x axis runs along its joining edges (GraspRoll-v0 after the expert's ``YAW``): the faces
+    :func:`choose_grasp_faces` takes and the face that lands on the palm.
+
+    Raises:
+        NoGraspError: No pair of opposing faces is across the hand there and fits ``span``
+            (the expert's ``YAW`` would raise the same).
+        ValueError: ``table_face`` is not a face of the prism.
+    """
+    rot = _table_rotation(prism, table_face)
+    faces = choose_grasp_faces(prism, rot, _TABLE_TIPS, span, tolerance)
+    return TableGrasp(int(table_face), faces, landing_face(prism, table_face))
+
+
+def landing_face(prism: PrismSpec, table_face: int) -> int:
+    """The face of ``prism`` resting on ``table_face`` on the table that is turned toward the
+    palm-down hand above it (the one facing most upward): the grasp holds it toward the palm
+    and the transport turns it to land on the palm (eq. 10), where the roll after the drop
+    starts.
+
+    Raises:
+        ValueError: ``table_face`` is not a face of the prism.
+    """
+    rot = _table_rotation(prism, table_face)
+    normals = np.array([rot @ np.array([0.0, f.normal[0], f.normal[1]]) for f in prism.faces])
+    return int(np.argmax(normals @ _TABLE_UP))
+
+
+def _table_rotation(prism: PrismSpec, table_face: int) -> FloatArray:
+    """The orientation of ``prism`` resting unturned on ``table_face`` in the table frame."""
+    if isinstance(table_face, bool) or not 0 <= table_face < prism.n_faces:
+        raise ValueError(
+            f"table_face={table_face!r} is not a face of the prism (0-{prism.n_faces - 1})"
+        )
+    _, rot = object_pose_on_palm(prism, int(table_face), np.zeros(3), np.eye(3))
+    return rot
 
 
 def _face_point(prism: PrismSpec, face: int, pos: FloatArray, rot: FloatArray) -> FloatArray:
