@@ -27,6 +27,13 @@ class ExpertConfig:
             above the aimed point). A grasp at the faces' middles held the object about 1 cm
             above its centre of mass and a 1 kg cube swung about the grasp axis in the turn;
             at 12 mm the 1 kg trapezoid fell out during the turn (0/20); 25 mm holds it.
+        grasp_squeeze: How far (m) inside the faces the tight grasp aims the middle and ring
+            fingers: the squeeze of the position servos (:func:`controllers.grasp.plan_grasp`).
+        thumb_squeeze: The same for the thumb, whose inverse kinematics often ends a few mm
+            short of the planned contact (THJ3 and THJ4 at their limits). Aimed 8 mm inside,
+            it held 3 more of 160 family objects off the table (131 against 128) but the
+            catalogue's roll after the drop fell from 173 to 171 of 180: left at 4 mm
+            (docs/notes/full_expert.md, "The grasp's hold").
         grasp_span: The thumb-finger span (m): the least and largest distance between two
             opposing faces the grasp takes (:func:`controllers.grasp.choose_grasp_faces`).
             Measured on rectangles 30 mm tall and 40 mm long, 0.1 and 1 kg, seeds 0 and 1,
@@ -103,6 +110,8 @@ class ExpertConfig:
     """
 
     grasp_depth: float = 0.025
+    grasp_squeeze: float = 0.004
+    thumb_squeeze: float = 0.004
     grasp_span: tuple[float, float] = (0.012, 0.065)
     held_gain: float = 0.1
     drop_spot: tuple[float, float] = (0.0, 0.02)
@@ -158,6 +167,8 @@ class ExpertConfig:
                 raise ValueError(f"ExpertConfig.{name} must be a finite number > 0, got {value!r}")
         for name in (
             "grasp_depth",
+            "grasp_squeeze",
+            "thumb_squeeze",
             "landing_wall",
             "drop_tilt",
             "transport_ik_tolerance",

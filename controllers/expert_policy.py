@@ -449,7 +449,15 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         arm = np.array([target[j] for j in ARM_JOINTS])
         cfg = self.config
         ep.plan = plan_grasp(
-            self.kin, self.prism, pos, rot, arm, depth=cfg.grasp_depth, span=cfg.grasp_span
+            self.kin,
+            self.prism,
+            pos,
+            rot,
+            arm,
+            squeeze=cfg.grasp_squeeze,
+            thumb_squeeze=cfg.thumb_squeeze,
+            depth=cfg.grasp_depth,
+            span=cfg.grasp_span,
         )
         return PhaseStep(target, Phase.APPROACH)
 

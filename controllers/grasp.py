@@ -423,6 +423,7 @@ def plan_grasp(
     arm: FloatArray,
     squeeze: float = 0.004,
     opening: float = 0.02,
+    thumb_squeeze: float | None = None,
     posture: dict[str, float] | None = None,
     depth: float = 0.0,
     span: tuple[float, float] = GRASP_SPAN,
@@ -436,6 +437,7 @@ def plan_grasp(
         pos, rot: Estimated world pose of the object frame.
         arm: Present arm-mount joints (the yaw and roll are kept; the slides are solved for).
         squeeze: How far (m) inside the faces the fingertips are aimed (grip by servo stiffness).
+        thumb_squeeze: The same for the thumb (None: ``squeeze``).
         opening: How far (m) outside the faces the fingertips are for the open pre-grasp.
         posture: Starting posture of the IK (default FAR_POSTURE).
         depth: How far (m) beyond the contacts, away from the palm along its normal, the
@@ -469,8 +471,9 @@ def plan_grasp(
         )
         normals[finger] = -outward
 
-    def targets(offset: float) -> dict[str, FloatArray]:
-        return {f: points[f] - normals[f] * (TIP_RADIUS + offset) for f in points}
+    def targets(offset: float, thumb: float | None = None) -> dict[str, FloatArray]:
+        offsets = {f: offset if f != "TH" or thumb is None else thumb for f in points}
+        return {f: points[f] - normals[f] * (TIP_RADIUS + offsets[f]) for f in points}
 
     joints = (
         "mount_x",
@@ -487,7 +490,8 @@ def plan_grasp(
     solved, error = kin.solve_ik(targets(0.0), joints, start, iterations=400)
     slides = {j: solved[j] for j in ("mount_x", "mount_y", "mount_z")}
     finger_joints = tuple(j for j in joints if not j.startswith("mount"))
-    tight, _ = kin.solve_ik(targets(-squeeze), finger_joints, {**solved}, iterations=200)
+    thumb_in = squeeze if thumb_squeeze is None else thumb_squeeze
+    tight, _ = kin.solve_ik(targets(-squeeze, -thumb_in), finger_joints, {**solved}, iterations=200)
     kin.set_named(slides)
     wide, _ = kin.solve_ik(targets(opening), finger_joints, {**solved}, iterations=200)
     return GraspPlan(

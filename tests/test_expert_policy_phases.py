@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from controllers import expert_policy
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.expert_policy import (
     ExpertEpisode,
@@ -80,6 +81,38 @@ def test_yaw_turns_the_hand_about_the_vertical_and_plans_the_grasp_at_its_end(gr
     finger_face, thumb_face = episode.plan.faces
     normals = [np.array(policy.prism.faces[f].normal) for f in (finger_face, thumb_face)]
     assert float(normals[0] @ normals[1]) == pytest.approx(-1.0)  # the cube's opposing faces
+
+
+def test_yaw_plans_the_grasp_with_the_configs_squeezes(
+    grasp: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    env, _, obs = grasp
+    seen: list[tuple[float, float]] = []
+    original = expert_policy.plan_grasp
+
+    def recording(*args: Any, **kwargs: Any) -> Any:
+        seen.append((kwargs["squeeze"], kwargs["thumb_squeeze"]))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(expert_policy, "plan_grasp", recording)
+    plans = []
+    for thumb in (CFG.grasp_squeeze, 0.012):
+        config = ExpertConfig(thumb_squeeze=thumb)
+        policy = ExpertPolicy(env, epsilon="impact", config=config)
+        episode = _episode(policy, obs)
+        episode.t = CFG.yaw_time
+        policy.decide(episode, obs["observation"])
+        plans.append(episode.plan)
+    assert seen == [(CFG.grasp_squeeze, CFG.grasp_squeeze), (CFG.grasp_squeeze, 0.012)]
+    # Only the thumb's tight pose goes deeper.
+    first, second = plans
+    assert first is not None and second is not None
+    thumb = [j for j in first.joints if j.startswith("TH")]
+    fingers = [j for j in first.joints if j[:2] in ("MF", "RF")]
+    assert any(abs(first.joints[j] - second.joints[j]) > 1e-3 for j in thumb)
+    assert all(first.joints[j] == pytest.approx(second.joints[j], abs=1e-6) for j in fingers)
+    with pytest.raises(ValueError, match=r"ExpertConfig.thumb_squeeze must be .* >= 0"):
+        ExpertConfig(thumb_squeeze=-0.001)
 
 
 def test_approach_ends_at_the_open_pregrasp_above_the_planned_pose(grasp: Any) -> None:
