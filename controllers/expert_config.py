@@ -30,10 +30,8 @@ class ExpertConfig:
         grasp_squeeze: How far (m) inside the faces the tight grasp aims the middle and ring
             fingers: the squeeze of the position servos (:func:`controllers.grasp.plan_grasp`).
         thumb_squeeze: The same for the thumb, whose inverse kinematics often ends a few mm
-            short of the planned contact (THJ3 and THJ4 at their limits). Aimed 8 mm inside,
-            it held 3 more of 160 family objects off the table (131 against 128) but the
-            catalogue's roll after the drop fell from 173 to 171 of 180: left at 4 mm
-            (docs/notes/full_expert.md, "The grasp's hold").
+            short of the planned contact (THJ3 and THJ4 at their limits); deeper squeezes
+            were measured in docs/notes/full_expert.md ("The grasp's hold").
         grasp_span: The thumb-finger span (m): the least and largest distance between two
             opposing faces the grasp takes (:func:`controllers.grasp.choose_grasp_faces`).
             Measured on rectangles 30 mm tall and 40 mm long, 0.1 and 1 kg, seeds 0 and 1,
