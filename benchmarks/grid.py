@@ -530,6 +530,19 @@ def _stop(prism: PrismSpec, initial: int, stops: int, direction: RollDirection) 
     return None
 
 
+def _family_starts(family_seed: int, family_size: int) -> list[tuple[str, PrismSpec, int]]:
+    """(name, prism, initial face) of family prisms ``0 .. family_size - 1`` of
+    ``family_seed``, each starting on the lowest-numbered face it can rest on."""
+    family_size = integer("family_size", family_size, minimum=1)
+    family_seed = integer("family_seed", family_seed, minimum=0)
+    starts = []
+    for index in range(family_size):
+        name = family_name(family_seed, index)
+        prism = prism_by_name(name)
+        starts.append((name, prism, next(f for f in range(prism.n_faces) if prism.is_stable(f))))
+    return starts
+
+
 def generalization_grid(
     controllers: Sequence[str] = ("expert",),
     seeds: int | Iterable[int] = 1,
@@ -548,14 +561,10 @@ def generalization_grid(
     pairs the roll's plan rules out stay in the grid: :func:`benchmarks.evaluate.run_grid`
     skips them before running and counts them by reason.
     """
-    family_size = integer("family_size", family_size, minimum=1)
-    family_seed = integer("family_seed", family_seed, minimum=0)
+    starts = _family_starts(family_seed, family_size)
     controllers = _unique("controllers", controllers)
     cells = []
-    for index in range(family_size):
-        name = family_name(family_seed, index)
-        prism = prism_by_name(name)
-        initial = next(f for f in range(prism.n_faces) if prism.is_stable(f))
+    for name, prism, initial in starts:
         for stops, direction, std, controller in itertools.product(
             GENERALIZATION_STOPS, RollDirection, GENERALIZATION_NOISE, controllers
         ):
@@ -603,14 +612,10 @@ def grasp_generalization_grid(
     in the grid: :func:`benchmarks.evaluate.run_grid` skips it before running, counted as
     "no_grasp" (:meth:`Cell.skip_reason`).
     """
-    family_size = integer("family_size", family_size, minimum=1)
-    family_seed = integer("family_seed", family_seed, minimum=0)
+    starts = _family_starts(family_seed, family_size)
     controllers = _unique("controllers", controllers)
     cells = []
-    for index in range(family_size):
-        name = family_name(family_seed, index)
-        prism = prism_by_name(name)
-        initial = next(f for f in range(prism.n_faces) if prism.is_stable(f))
+    for name, prism, initial in starts:
         landing = landing_face(prism, initial)
         for stops, std, controller in itertools.product(
             GENERALIZATION_STOPS, GENERALIZATION_NOISE, controllers
