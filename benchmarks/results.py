@@ -11,7 +11,8 @@ column              meaning
 controller          controller name (``benchmarks.registry.CONTROLLERS``)
 env_id              Gymnasium id
 prism ... com_offset  the env keywords of the cell (None: not passed, the env's default holds)
-faces               faces to roll: target relative to initial face, in rolling order
+faces               faces to roll: target relative to initial face, in rolling order (GraspRoll-v0:
+                    from the table face; which face lands on the palm is the grasp's choice)
 max_episode_steps   time limit override (None: the registered one)
 seed                reset seed
 success             ``info["is_success"]`` of the last step
