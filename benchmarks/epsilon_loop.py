@@ -192,8 +192,8 @@ def calibrate_epsilon_in_loop(
             pooled = [v for other in alike[face] for v in samples[other]]
             if pooled:
                 epsilons[face] = float(np.clip(np.median(pooled), 0.0, 1.0))
-    for k, value in zip(face_keys, epsilons, strict=True):
-        cache.put(k, float(value))
+    for key, value in zip(face_keys, epsilons, strict=True):
+        cache.put(key, float(value))
     return LoopCalibration(
         tuple(float(v) for v in epsilons), tuple(tuple(s) for s in samples), False
     )

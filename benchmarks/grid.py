@@ -20,7 +20,7 @@ import math
 import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -161,7 +161,7 @@ class Cell:
         except (gym.error.Error, AttributeError, ImportError, ValueError):
             return None
         if isinstance(env_class, type) and issubclass(env_class, RollEnv):
-            return env_class
+            return cast("type[RollEnv]", env_class)
         return None
 
     def simulated_object(self) -> PrismSpec:

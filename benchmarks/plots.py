@@ -8,7 +8,7 @@ over all the episodes at that value (the other axes pooled).
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +33,7 @@ def _rates(rows: Iterable[Mapping[str, Any]], column: str) -> dict[str, dict[Any
     return {c: {v: s / n for v, (s, n) in values.items()} for c, values in counts.items()}
 
 
-def plot_success(rows: list[Mapping[str, Any]], out: str | Path) -> Path:
+def plot_success(rows: Sequence[Mapping[str, Any]], out: str | Path) -> Path:
     """Write the panels of :data:`AXES` that vary in ``rows`` to the PNG ``out``.
 
     Raises:

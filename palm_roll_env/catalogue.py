@@ -41,7 +41,7 @@ __all__ = ["CATALOGUE", "get_prism", "prism_names"]
 _MM = 1e-3
 
 
-def _centred(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+def _centred(points: list[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
     """The polygon translated so its area centroid is at the origin (closed-form centroid)."""
     pts = np.asarray(points, dtype=float)
     q = np.roll(pts, -1, axis=0)
@@ -49,15 +49,15 @@ def _centred(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     area = 0.5 * float(np.sum(c))
     centroid = np.array([np.sum((pts[:, 0] + q[:, 0]) * c), np.sum((pts[:, 1] + q[:, 1]) * c)])
     centroid /= 6.0 * area
-    return [(float(y), float(z)) for y, z in pts - centroid]
+    return tuple((float(y), float(z)) for y, z in pts - centroid)
 
 
-def _square(edge: float) -> list[tuple[float, float]]:
+def _square(edge: float) -> tuple[tuple[float, float], ...]:
     a = edge / 2.0
-    return [(-a, -a), (a, -a), (a, a), (-a, a)]
+    return ((-a, -a), (a, -a), (a, a), (-a, a))
 
 
-def _trapezoid(bottom: float, top: float, height: float) -> list[tuple[float, float]]:
+def _trapezoid(bottom: float, top: float, height: float) -> tuple[tuple[float, float], ...]:
     """Isosceles trapezoid: the ``bottom`` base on the -y side, the ``top`` base at +y."""
     return _centred(
         [
@@ -69,14 +69,14 @@ def _trapezoid(bottom: float, top: float, height: float) -> list[tuple[float, fl
     )
 
 
-def _star(points: int, outer: float, inner: float) -> list[tuple[float, float]]:
+def _star(points: int, outer: float, inner: float) -> tuple[tuple[float, float], ...]:
     """Star polygon, CCW in (y, z), one outer point on +y (so a hull edge faces -y when odd)."""
     out = []
     for k in range(2 * points):
         radius = outer if k % 2 == 0 else inner
         angle = k * math.pi / points
         out.append((radius * math.cos(angle), radius * math.sin(angle)))
-    return out
+    return tuple(out)
 
 
 _CUBE = _square(40 * _MM)

@@ -46,7 +46,7 @@ class ObservationLayout:
     @cached_property
     def _slices(self) -> dict[str, slice]:
         """The blocks' slices, worked out once (the step path reads them every step)."""
-        sizes = (
+        sizes: tuple[tuple[str, int], ...] = (
             ("vision", 3 * self.vision_vertices),
             ("hand_qpos", len(HAND_JOINTS)),
             ("hand_qvel", len(HAND_JOINTS)),

@@ -163,10 +163,15 @@ def _diameter(pts: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(diff, axis=-1)))
 
 
+def _pairs(pts: np.ndarray) -> tuple[tuple[float, float], ...]:
+    """An (n, 2) array of (y, z) vertices as PrismSpec stores them."""
+    return tuple((float(y), float(z)) for y, z in pts)
+
+
 def width_over_diameter(pts: np.ndarray) -> float:
     """The polygon's width (least extent over all directions, found across its convex hull's
     edges) over its diameter (largest distance between two vertices)."""
-    hull = PrismSpec(pts, length=0.045, mass=0.5).hull_vertices
+    hull = PrismSpec(_pairs(pts), length=0.045, mass=0.5).hull_vertices
     edges = np.roll(hull, -1, axis=0) - hull
     normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
     extents = (hull @ normals.T).max(axis=0) - (hull @ normals.T).min(axis=0)
@@ -205,7 +210,7 @@ def random_prism(
         mass = float(rng.uniform(*family.mass))
         offset = rng.uniform(-family.com_offset, family.com_offset, size=2)
         try:
-            raw = PrismSpec(pts, length=family.length, mass=mass)
+            raw = PrismSpec(_pairs(pts), length=family.length, mass=mass)
             if raw.is_convex != kind:
                 last_error = "the polygon came out of the wrong kind"
                 continue
@@ -213,7 +218,7 @@ def random_prism(
                 last_error = f"a sliver (width over diameter below {family.aspect[0]})"
                 continue
             return PrismSpec(
-                pts - raw.centroid,
+                _pairs(pts - raw.centroid),
                 length=family.length,
                 mass=mass,
                 friction=family.friction,

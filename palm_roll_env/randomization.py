@@ -90,7 +90,10 @@ class Randomization:
             raise ValueError(
                 f"randomize has unknown keys {unknown}; allowed: {', '.join(sorted(known))}"
             )
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in value.items()})
+        kwargs: dict[str, Any] = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in value.items()
+        }
+        return cls(**kwargs)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from enum import Enum
-from typing import Any, ClassVar, NoReturn
+from typing import Any, ClassVar, NoReturn, cast
 
 import gymnasium as gym
 import mujoco
@@ -242,7 +242,7 @@ def _refuse_non_finite(a: NDArray[np.floating[Any]]) -> NoReturn:
 class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPickle):
     """Base of the rolling environments; see :class:`~palm_roll_env.palm_roll.PalmRollEnv`."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES)}
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES)}  # noqa: RUF012 (gym.Env's)
     #: The scene camera ``render()`` uses when no camera is named.
     default_camera: ClassVar[str] = "side"
     #: Action modes a task accepts.
@@ -436,12 +436,16 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
             self.vision_vertices, vision_velocity=self._cycle
         )
         n_obs = self.observation_layout.size
-        self.observation_space = spaces.Dict(
-            {
-                "observation": spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64),
-                "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
-                "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
-            }
+        # Gymnasium types spaces.Dict as a space of dict[str, Any].
+        self.observation_space = cast(
+            "spaces.Space[dict[str, NDArray[np.float64]]]",
+            spaces.Dict(
+                {
+                    "observation": spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64),
+                    "achieved_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
+                    "desired_goal": spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64),
+                }
+            ),
         )
         self._last_obs: dict[str, NDArray[np.float64]] | None = None
         self._hold_ctrl = self.sim.home_ctrl.copy()
@@ -780,6 +784,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if self._cycle:
             return self._cycle_step(action)
         shape = self._action_shape
+        a: NDArray[np.floating[Any]]
         if type(action) is np.ndarray and action.shape == shape:
             a = action  # _apply_action reads it and never writes to it
         else:
@@ -794,6 +799,8 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> tuple[dict[str, NDArray[np.float64]], float, bool, dict[str, Any]]:
         """One env step of a checked action ``a``: obs, reward, terminated, info."""
         previous = self._last_obs
+        if previous is None:
+            raise RuntimeError("call reset() before step()")
         self._apply_action(a)
         sim = self.sim
         if self._perturber is not None:
@@ -806,7 +813,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         sim.begin_readout()
         try:
             if unstable:
-                obs = self._copy_obs(self._last_obs)
+                obs = self._copy_obs(previous)
             else:
                 obs = self._get_obs()
                 self._last_obs = obs

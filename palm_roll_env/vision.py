@@ -20,6 +20,7 @@ environments and the controllers use. Other point sets go through SciPy.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -196,7 +197,9 @@ class PoseEstimator:
         self._p_mean_floats = tuple(self._p_mean.tolist())
         self._shape = p.shape
         #: Coplanar points: their plane coordinates (a_i1, a_i2) and the basis e1, e2, n.
-        self._plane: tuple[list[list[float]], tuple[list[float], ...]] | None = None
+        self._plane: (
+            tuple[list[list[float]], tuple[list[float], list[float], list[float]]] | None
+        ) = None
         centred = p - self._p_mean
         _, s, vh = np.linalg.svd(centred)
         if s[0] > 0.0 and s[2] <= _COPLANAR * s[0]:
@@ -229,7 +232,7 @@ class PoseEstimator:
 
         The position is ``mean(q) - R mean(p)``; :meth:`pose` gives the same numbers as arrays.
         """
-        rows = observed.reshape(self._shape).tolist()
+        rows = cast("list[list[float]]", observed.reshape(self._shape).tolist())
         x = y = z = 0.0
         for qx, qy, qz in rows:
             x += qx

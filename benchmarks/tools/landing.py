@@ -67,7 +67,8 @@ class Landing:
 
 
 def _true_com_hand(env: gym.Env[Any, Any]) -> np.ndarray:
-    sim = env.unwrapped.sim
+    base: Any = env.unwrapped  # the simulator's true state: a benchmark tool's privilege
+    sim = base.sim
     palm_pos, palm_rot = sim.palm_pose()
     com = np.asarray(sim.object_com, dtype=float)
     return np.asarray(palm_rot).T @ (com - np.asarray(palm_pos))

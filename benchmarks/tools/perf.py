@@ -49,11 +49,12 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+from gymnasium import spaces
 
 import palm_roll_env  # noqa: F401  (registers the environments)
 from benchmarks.grid import product_grid
@@ -174,7 +175,7 @@ def _policy_for(env_id: str, config: PerfConfig, env: gym.Env[Any, Any]) -> Poli
     """The workload's policy: the expert on PalmRoll, seeded random actions otherwise."""
     if env_id.endswith("PalmRoll-v0"):
         return make_controller(config.controller, env)
-    rng, space = np.random.default_rng(config.seed), env.action_space
+    rng, space = np.random.default_rng(config.seed), cast(spaces.Box, env.action_space)
     return RandomActions(space, lambda: rng.uniform(space.low, space.high).astype(space.dtype))
 
 
@@ -240,7 +241,8 @@ def _time_raw(
             ctrl[:] = c
             step(model, data, nstep)
         seconds += clock() - start
-        same = same and bool(np.array_equal(data.qpos, episode.final_qpos))
+        final = episode.final_qpos
+        same = same and final is not None and bool(np.array_equal(data.qpos, final))
     return seconds, same
 
 
@@ -260,7 +262,8 @@ def _time_env(
         for action in episode.actions:
             step(action)
         seconds += clock() - start
-        same = same and bool(np.array_equal(data.qpos, episode.final_qpos))
+        final = episode.final_qpos
+        same = same and final is not None and bool(np.array_equal(data.qpos, final))
     return seconds, same
 
 
@@ -367,7 +370,7 @@ def measure_vector(config: PerfConfig, raw_rate: float | None) -> dict[str, Any]
             try:
                 venv.reset(seed=config.seed)
                 rng = np.random.default_rng(config.seed)
-                space = venv.action_space
+                space = cast(spaces.Box, venv.action_space)
                 actions = [
                     rng.uniform(space.low, space.high).astype(space.dtype)
                     for _ in range(config.vector_steps + 1)
