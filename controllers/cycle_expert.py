@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.env_view import roll_env_view
 from controllers.episode_batch import EpisodePolicy
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.palm_policies import RETRY_TIP_STEP, goal_face
@@ -124,7 +125,7 @@ class CycleExpert(EpisodePolicy[CycleEpisode]):
         first_tilt: float | None = None,
     ) -> None:
         super().__init__()
-        base = env.unwrapped
+        base = roll_env_view(env)
         if getattr(base, "action_mode", None) != "cycle":
             raise ValueError(
                 f"CycleExpert acts through cycle actions; this environment's action_mode is "
@@ -153,7 +154,11 @@ class CycleExpert(EpisodePolicy[CycleEpisode]):
         self, epsilon: str | float, epsilon_value: float | Sequence[float] | None
     ) -> list[float]:
         prism, n = self.prism, self.n_faces
-        if isinstance(epsilon, (int, float)) and not isinstance(epsilon, bool):
+        if isinstance(epsilon, bool):
+            raise ValueError(
+                f"epsilon={epsilon!r} is not allowed; give a number in [0, 1] or a name"
+            )
+        if isinstance(epsilon, (int, float)):
             if not 0.0 <= float(epsilon) <= 1.0:
                 raise ValueError(f"epsilon={epsilon!r} is not allowed; give a number in [0, 1]")
             return [float(epsilon)] * n

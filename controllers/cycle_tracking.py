@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -171,7 +171,7 @@ class CycleTracker:
         self._pivot_rows = self._pivots.tolist()
         # Rolling backward the object turns about the resting face's other end, r0.
         self._back_pivot_rows = [[0.0, float(f.r0[0]), float(f.r0[1])] for f in prism.faces]
-        self._corners = prior.tracked_corners.tolist()
+        self._corners = cast("list[list[float]]", prior.tracked_corners.tolist())
         #: The last estimate in floats: origin, com, rotation (9, row by row), palm rows.
         self._floats: tuple[Any, ...] | None = None
         self._pose = PoseEstimator(prior.tracked_corners)
@@ -190,7 +190,8 @@ class CycleTracker:
 
     def reset(self) -> None:
         """Forget the episode."""
-        self._poses: deque[tuple[NDArray[np.float64], NDArray[np.float64]]] = deque(
+        #: (centre of mass, rotation's 9 entries row by row) of the last poses, as floats.
+        self._poses: deque[tuple[tuple[float, float, float], tuple[float, ...]]] = deque(
             maxlen=self._window
         )
         self.base_face: int | None = None
@@ -276,7 +277,8 @@ class CycleTracker:
         # velocities are differenced over (the noise of an episode does not change).
         if self._noise_samples < NOISE_SAMPLES:
             total = 0.0
-            for (qx, qy, qz), (px, py, pz) in zip(observed.tolist(), self._corners, strict=True):
+            rows = cast("list[list[float]]", observed.tolist())
+            for (qx, qy, qz), (px, py, pz) in zip(rows, self._corners, strict=True):
                 ex = qx - (r00 * px + r01 * py + r02 * pz + o0)
                 ey = qy - (r10 * px + r11 * py + r12 * pz + o1)
                 ez = qz - (r20 * px + r21 * py + r22 * pz + o2)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
+from controllers.env_view import roll_env_view
 from controllers.episode_batch import EpisodePolicy
 from controllers.epsilon import EpsilonModel, impact_epsilon, resolve_epsilon
 from controllers.epsilon_online import OnlineEpsilon, epsilon_sample
@@ -39,7 +40,7 @@ from controllers.palm_tilt import (
 )
 from palm_roll_env.constants import GRAVITY, SUPPORT_END, SUPPORT_START
 from palm_roll_env.prism import CycleGeometry
-from palm_roll_env.roll_plan import RollDirection, roll_plan
+from palm_roll_env.roll_plan import RollDirection, RollPlan, roll_plan
 
 __all__ = [
     "LoggedCycle",
@@ -150,7 +151,7 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
 
     def __init__(self, env: gym.Env[Any, Any], velocity_window: int = 15) -> None:
         super().__init__()
-        base = env.unwrapped
+        base = roll_env_view(env)
         self.prior = base.prior
         self.prism = self.prior.prism
         self.dt = float(base.dt)
@@ -228,6 +229,7 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
         if face == target:
             return 1 if prefer is None else prefer
         order = [RollDirection(prefer)] if prefer is not None else []
+        plan: RollPlan | None
         for direction in order:
             plan = roll_plan(self.prism, face, target, spot, direction=direction)
             if plan.reachable:
