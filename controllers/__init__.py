@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from controllers.cycle_tracking import CycleEvent, CycleTracker, ObjectState
+from controllers.env_view import RollEnvView
 from controllers.epsilon import PAPER_EPSILON, EpsilonModel, impact_epsilon
 from controllers.expert_config import ExpertConfig
 from controllers.palm_policies import NaiveTilt, PalmExpert, TiltPolicy
@@ -27,6 +28,7 @@ __all__ = [
     "NaiveTilt",
     "ObjectState",
     "PalmExpert",
+    "RollEnvView",
     "TiltDecision",
     "TiltMargins",
     "TiltPolicy",

@@ -1,7 +1,7 @@
 """What a controller may read of an environment: the typed face of ``env.unwrapped``.
 
 Controllers see only observations and the object's prior; besides those, an environment of
-``palm_roll_env`` tells them its control period, how a palm tilt maps to an action and (as
+``palm_roll_env`` tells them its control period, its action space, how a palm tilt maps to an action and (as
 attributes read with ``getattr``, since not every environment has them) its action mode, its
 palm's rate limit and its drop spot. :class:`RollEnvView` states the part every controller
 needs, so that a type checker holds the controllers to it.
@@ -27,6 +27,8 @@ class RollEnvView(Protocol):
     prior: ObjectPrior
     #: Seconds per env step.
     dt: float
+    #: The env's action space (its shape tells the action mode's width).
+    action_space: gym.spaces.Space[Any]
 
     def tilt_action(self, theta: float) -> NDArray[np.float32]:
         """The action that commands the palm tilt ``theta`` (rad)."""

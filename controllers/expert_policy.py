@@ -66,6 +66,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.drop_plan import DropPlan, plan_drop_spot, shortest_roll
+from controllers.env_view import roll_env_view
 from controllers.episode_batch import EpisodePolicy
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
@@ -312,7 +313,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         config: ExpertConfig = DEFAULT_EXPERT_CONFIG,
     ) -> None:
         super().__init__()
-        base = env.unwrapped
+        base = roll_env_view(env)
         self.config = config
         self.prior = base.prior
         self.prism = self.prior.prism

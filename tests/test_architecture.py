@@ -35,6 +35,15 @@ def test_the_import_linter_contracts_of_pyproject_are_kept() -> None:
     assert status == 0, "import-linter found a broken contract (run `lint-imports` to see it)"
 
 
+def test_the_three_packages_type_check_with_mypy() -> None:
+    from mypy import api
+
+    stdout, stderr, status = api.run(
+        ["--config-file", str(ROOT / "pyproject.toml"), *(str(ROOT / p) for p in PACKAGES)]
+    )
+    assert status == 0, f"mypy found errors:\n{stdout}{stderr}"
+
+
 def test_the_layers_contract_names_the_three_floors_top_down() -> None:
     tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
