@@ -1,10 +1,10 @@
 """What a controller may read of an environment: the typed face of ``env.unwrapped``.
 
-Controllers see only observations and the object's prior; besides those, an environment of
-``palm_roll_env`` tells them its control period, its action space, how a palm tilt maps to an action and (as
-attributes read with ``getattr``, since not every environment has them) its action mode, its
-palm's rate limit and its drop spot. :class:`RollEnvView` states the part every controller
-needs, so that a type checker holds the controllers to it.
+Controllers see only observations and the object's prior. Besides those, an environment of
+``palm_roll_env`` tells them its control period, its action space and how a palm tilt maps to
+an action; and, as attributes read with ``getattr`` since not every environment has them, its
+action mode, its palm's rate limit and its drop spot. :class:`RollEnvView` states the part
+every controller needs, so that a type checker holds the controllers to it.
 """
 
 from __future__ import annotations
