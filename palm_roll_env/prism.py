@@ -104,6 +104,27 @@ def _cross2(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+def _vertex_near_other_edge(pts: NDArray[np.float64], tol: float) -> tuple[int, int] | None:
+    """The first (vertex, edge start) whose distance is at most ``tol`` (m), edge ``j`` running
+    from vertex ``j`` to ``j + 1`` and not one of the vertex's own two edges; None: none.
+
+    A polygon can be simple in exact arithmetic with a vertex 1e-237 m off another edge: its
+    convex pieces then include one of no area, whose mesh MuJoCo refuses (coplanar vertices).
+    """
+    n = len(pts)
+    a, b = pts, np.roll(pts, -1, axis=0)
+    ab = b - a
+    length_sq = np.einsum("ij,ij->i", ab, ab)
+    for k in range(n):
+        t = np.clip(np.einsum("ij,ij->i", pts[k] - a, ab) / length_sq, 0.0, 1.0)
+        distance = np.linalg.norm(a + t[:, None] * ab - pts[k], axis=1)
+        distance[[k, (k - 1) % n]] = np.inf  # the vertex's own edges
+        j = int(np.argmin(distance))
+        if distance[j] <= tol:
+            return k, j
+    return None
+
+
 def _signed_area(points: FloatArray) -> float:
     """Shoelace area ``1/2 sum (y_i z_{i+1} - y_{i+1} z_i)``; positive when counter-clockwise."""
     return 0.5 * float(np.sum(_cross2(points, np.roll(points, -1, axis=0))))
@@ -308,6 +329,13 @@ class PrismSpec:
         singular = np.linalg.svd(centred, compute_uv=False)
         if singular[-1] <= _REL_TOL * singular[0]:
             raise ValueError("vertices are collinear: the polygon has zero area")
+        near = _vertex_near_other_edge(pts, _REL_TOL * scale)
+        if near is not None:
+            k, j = near
+            raise ValueError(
+                f"vertex {k} lies within {_REL_TOL * scale:.3g} m of edge {j}-{(j + 1) % n}; "
+                "give a simple polygon whose vertices keep clear of its other edges"
+            )
         ring = shapely.LinearRing(pts)
         if not ring.is_simple:
             raise ValueError(

@@ -441,6 +441,14 @@ def test_clockwise_message_says_how_to_fix_it() -> None:
         PrismSpec(CUBE[::-1], length=0.04, mass=0.5)
 
 
+def test_a_vertex_a_hair_off_another_edge_is_rejected_before_the_scene_is_built() -> None:
+    # Simple in exact arithmetic (vertex 1 is 1e-237 m below edge 2-3), but one of its convex
+    # pieces has no area and MuJoCo refuses its mesh; found by the property test.
+    vertices = ((0.0, -0.0625), (0.0, -1.1271351876151908e-237), (0.0625, 0.0), (-0.0625, 0.0))
+    with pytest.raises(ValueError, match=r"vertex 1 lies within .* of edge 2-3"):
+        PrismSpec(vertices, length=0.0625, mass=1.0)
+
+
 def test_an_offset_that_breaks_the_inertia_is_rejected_naming_com_offset() -> None:
     # A long thin slab: moving the COM 4.9 mm of its 5 mm half-thickness off the centroid
     # makes the parallel-axis correction larger than the moment about the thin direction.
