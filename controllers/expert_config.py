@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from palm_roll_env.grasp_roll import TABLE_TIME_LIMIT
+
 __all__ = ["DEFAULT_EXPERT_CONFIG", "ExpertConfig"]
 
 
@@ -105,6 +107,21 @@ class ExpertConfig:
         settle_timeout: ... or after this long (s) in the settle phase anyway.
         settled_time: Time (s) the object must rest on the target face before the finger
             corrections stop.
+        table_clearance: The object is seen on the table while the lowest corner of its
+            estimated pose is less than this (m) above the table top (the held object is
+            ``lift_height`` above it at the end of ``LIFT``).
+        table_seen_time: During ``TURN`` and ``TRANSPORT`` the object must be seen on the
+            table this long (s) before the expert regrasps (a noisy reading is no fall).
+        regrasp_time: Duration (s) of ``REGRASP`` (the hand opens and rises) when the hand is
+            palm-down; a partly turned hand takes ``turn_time`` in proportion to its roll
+            back to palm-down on top.
+        regrasp_rise: Height (m) the hand rises in ``REGRASP``.
+        max_regrasps: How many times an episode regrasps at most.
+        regrasp_edge_tilt: A regrasp gives up on an object whose joining edges are seen
+            tilted more than this (rad) out of the horizontal (fallen onto an end face, where
+            the grasp, which keeps the edges along the hand's x axis, has no pose).
+        regrasp_deadline: Episode time (s) by which a regrasp's lift must be over:
+            GraspRoll-v0 fails an episode whose object still touches the table after 10 s.
     """
 
     grasp_depth: float = 0.025
@@ -143,6 +160,13 @@ class ExpertConfig:
     settle_time: float = 0.3
     settle_timeout: float = 3.0
     settled_time: float = 0.1
+    table_clearance: float = 0.03
+    table_seen_time: float = 0.1
+    regrasp_time: float = 0.5
+    regrasp_rise: float = 0.06
+    max_regrasps: int = 2
+    regrasp_edge_tilt: float = math.radians(30.0)
+    regrasp_deadline: float = TABLE_TIME_LIMIT
 
     def __post_init__(self) -> None:
         for name in (
@@ -157,6 +181,7 @@ class ExpertConfig:
             "level_time",
             "align_time",
             "landing_wall_time",
+            "regrasp_time",
             "transport_step",
             "transport_speed",
         ):
@@ -176,10 +201,21 @@ class ExpertConfig:
             "settle_timeout",
             "settled_time",
             "settle_time",
+            "table_clearance",
+            "table_seen_time",
+            "regrasp_rise",
+            "regrasp_deadline",
+            "regrasp_edge_tilt",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"ExpertConfig.{name} must be a finite number >= 0, got {value!r}")
+        if isinstance(self.max_regrasps, bool) or not (
+            isinstance(self.max_regrasps, int) and self.max_regrasps >= 0
+        ):
+            raise ValueError(
+                f"ExpertConfig.max_regrasps must be an integer >= 0, got {self.max_regrasps!r}"
+            )
         if not 0.0 < self.held_gain <= 1.0:
             raise ValueError(f"ExpertConfig.held_gain must be in (0, 1], got {self.held_gain!r}")
         low, high = self.grasp_span

@@ -38,6 +38,13 @@ machine over the :class:`Phase` members, in this order:
    roll in the direction over the fewest faces that fits the hand), with the finger corrections
    (:mod:`controllers.finger_corrections`) until the object rests on the target face.
 
+``REGRASP`` -- when the object is seen still on the table at the end of ``LIFT`` (the grasp
+   did not lift it), or back on it during ``TURN`` or ``TRANSPORT`` (it fell out), the hand
+   opens, rises and turns palm-down again, and the episode starts over at ``YAW``: the
+   object's pose is averaged anew and the grasp planned from it. Only while the new lift can
+   end before GraspRoll-v0's table time limit (the config's ``regrasp_deadline``), at most
+   ``max_regrasps`` times (:meth:`ExpertPolicy.can_regrasp`).
+
 Each phase has one handler method: it reads the observation and the episode's state
 (:class:`ExpertEpisode`), returns the joint targets to command and the next phase
 (:class:`PhaseStep`), and :meth:`ExpertPolicy.decide` calls the one of the present phase.
@@ -88,7 +95,7 @@ from controllers.transport import (
     release_slide,
 )
 from controllers.vision_filter import CornerAverage, HeldCorners
-from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS, TABLE_TOP_Z
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.roll_plan import RollDirection
 from palm_roll_env.vision import PoseEstimator
@@ -132,6 +139,9 @@ class Phase(str, Enum):
     SETTLE = "settle"
     ALIGN = "align"
     ROLL = "roll"
+    #: Not in the order: entered from LIFT, TURN or TRANSPORT when the object is seen on the
+    #: table; it leads back to YAW.
+    REGRASP = "regrasp"
 
 
 class ReleaseCause(str, Enum):
@@ -182,6 +192,13 @@ class ExpertEpisode:
         still: Time (s) the object has rested on the target face while rolling.
         settled_at: The palm expert's cycle count when the object was judged settled on the
             target face (the corrections stay off until another cycle starts); None before.
+        clock: Time (s) since the episode began.
+        home: The joint targets at the episode's start (the open, palm-down hand), to which
+            ``REGRASP`` opens the hand.
+        regrasps: How many times the episode has regrasped.
+        seen_on_table: Time (s) the object has been seen on the table in a row, in ``TURN``
+            and ``TRANSPORT``.
+        gave_up: A regrasp found no grasp: the hand stays where it is.
     """
 
     phase: Phase
@@ -211,12 +228,33 @@ class ExpertEpisode:
     push: str | None = None
     still: float = 0.0
     settled_at: int | None = None
+    clock: float = 0.0
+    home: Joints = field(default_factory=dict)
+    regrasps: int = 0
+    seen_on_table: float = 0.0
+    gave_up: bool = False
 
     def enter(self, phase: Phase, start: Mapping[str, float]) -> None:
         """Begin ``phase`` at time 0, its blends starting from the joint targets ``start``."""
         self.phase = phase
         self.t = 0.0
         self.start = dict(start)
+
+    def forget_grasp(self, held_gain: float) -> None:
+        """Drop what the last grasp knew (its plan, the filters, the transport) for a new
+        one; the regrasp count goes up by one."""
+        self.table = CornerAverage()
+        self.held = HeldCorners(held_gain)
+        self.plan = None
+        self.held_corners = None
+        self.held_com = None
+        self.held_rot = None
+        self.transport = None
+        self.drop_plan = None
+        self.landing = None
+        self.released_by = None
+        self.seen_on_table = 0.0
+        self.regrasps += 1
 
 
 @dataclass(frozen=True)
@@ -357,6 +395,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             Phase.SETTLE: self._settle,
             Phase.ALIGN: self._align,
             Phase.ROLL: self._roll,
+            Phase.REGRASP: self._regrasp,
         }
 
     # --- the SB3 contract (EpisodePolicy) -------------------------------------------------
@@ -395,6 +434,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             phase=Phase.YAW if palm_down else Phase.ROLL,
             start=joints,
             targets=dict(joints),
+            home=dict(joints),
             goal=goal.copy(),
             palm=self.palm.new_episode(goal),
             held=HeldCorners(self.config.held_gain),
@@ -413,6 +453,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
 
     def _full_act(self, episode: ExpertEpisode, obs: FloatArray) -> NDArray[np.float32]:
         episode.t += self.dt
+        episode.clock += self.dt
         step = self.decide(episode, obs)
         if step.next_phase is not None:
             start = step.targets if step.next_start is None else step.next_start
@@ -444,22 +485,31 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         goal = {**ep.start, "mount_yaw": math.pi}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.yaw_time))
         ep.table.add(self.layout.vision(obs))
-        if ep.t < self.config.yaw_time:
+        if ep.t < self.config.yaw_time or ep.gave_up:
             return PhaseStep(target)
         pos, rot = self._pose.pose(ep.table.mean())
         arm = np.array([target[j] for j in ARM_JOINTS])
         cfg = self.config
-        ep.plan = plan_grasp(
-            self.kin,
-            self.prism,
-            pos,
-            rot,
-            arm,
-            squeeze=cfg.grasp_squeeze,
-            thumb_squeeze=cfg.thumb_squeeze,
-            depth=cfg.grasp_depth,
-            span=cfg.grasp_span,
-        )
+        if ep.regrasps > 0 and abs(float(rot[2, 0])) > math.sin(cfg.regrasp_edge_tilt):
+            ep.gave_up = True  # fallen onto an end face: no grasp keeps the edges along hand x
+            return PhaseStep(target)
+        try:
+            ep.plan = plan_grasp(
+                self.kin,
+                self.prism,
+                pos,
+                rot,
+                arm,
+                squeeze=cfg.grasp_squeeze,
+                thumb_squeeze=cfg.thumb_squeeze,
+                depth=cfg.grasp_depth,
+                span=cfg.grasp_span,
+            )
+        except NoGraspError:
+            if ep.regrasps == 0:
+                raise
+            ep.gave_up = True  # fallen onto a face no grasp fits: nothing more to do
+            return PhaseStep(target)
         return PhaseStep(target, Phase.APPROACH)
 
     def _toward_grasp(self, ep: ExpertEpisode, goal: Mapping[str, float], time: float) -> Joints:
@@ -497,16 +547,22 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         goal = {**ep.start, "mount_z": ep.start["mount_z"] + self.config.lift_height}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.lift_time))
         done = ep.t >= self.config.lift_time
-        return PhaseStep(self._grip(ep, obs, target, 1.0), Phase.TURN if done else None, target)
+        gripped = self._grip(ep, obs, target, 1.0)
+        if not done:
+            return PhaseStep(gripped)
+        lifted = not self.seen_on_table(obs)
+        after = Phase.TURN if lifted or not self.can_regrasp(ep) else Phase.REGRASP
+        return PhaseStep(gripped, after, target)
 
     def _turn(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Turn the hand palm-up (mount roll to 0) holding the object."""
         goal = {**ep.start, "mount_roll": 0.0}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.turn_time))
         done = ep.t >= self.config.turn_time
-        return PhaseStep(
-            self._grip(ep, obs, target, 1.0), Phase.TRANSPORT if done else None, target
-        )
+        gripped = self._grip(ep, obs, target, 1.0)
+        if self._fallen(ep, obs):
+            return PhaseStep(gripped, Phase.REGRASP, target)
+        return PhaseStep(gripped, Phase.TRANSPORT if done else None, target)
 
     def _transport(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Carry the object along the transport path (planned at the first step) while the
@@ -517,6 +573,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         length = self._path_length(ep.t)
         target.update(path.joints_at(length))
         gripped = self._grip(ep, obs, target, 1.0, path.com_at(length))
+        if self._fallen(ep, obs):
+            return PhaseStep(gripped, Phase.REGRASP, target)
         if not self._release_now(ep, obs, path):
             return PhaseStep(gripped)
         ep.keep_tilt = self.keeps_tilt(ep)
@@ -537,6 +595,62 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.release_time))
         done = ep.t >= self.config.release_time
         return PhaseStep(target, Phase.SETTLE if done else None)
+
+    def _regrasp(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
+        """Open the hand (its joints back to the episode's start), rise by the config's
+        ``regrasp_rise`` and turn palm-down level again (:meth:`regrasp_time`); then forget
+        the grasp and start over at ``YAW``."""
+        cfg = self.config
+        goal = {**ep.start, **{j: ep.home[j] for j in HAND_JOINTS}}
+        goal.update(
+            mount_roll=ep.home["mount_roll"],
+            mount_tilt=ep.home["mount_tilt"],
+            mount_z=ep.start["mount_z"] + cfg.regrasp_rise,
+        )
+        time = self.regrasp_time(ep.start["mount_roll"], ep.home["mount_roll"])
+        target = _blend(ep.start, goal, _smooth(ep.t / time))
+        if ep.t < time:
+            return PhaseStep(target)
+        ep.forget_grasp(cfg.held_gain)
+        return PhaseStep(target, Phase.YAW)
+
+    def regrasp_time(self, roll: float, home_roll: float) -> float:
+        """Duration (s) of ``REGRASP`` from a hand at mount roll ``roll`` back to the
+        palm-down ``home_roll``: the config's ``regrasp_time``, plus ``turn_time`` in
+        proportion to the roll back (a whole turn for a palm-up hand)."""
+        cfg = self.config
+        return cfg.regrasp_time + cfg.turn_time * abs(roll - home_roll) / math.pi
+
+    def seen_on_table(self, obs: FloatArray) -> bool:
+        """Whether the object is seen on the table: the lowest corner of the pose fitted to
+        the vision's corners is less than the config's ``table_clearance`` above the table
+        top."""
+        pos, rot = self._object_pose(obs)
+        lowest = float(np.min((self.prism.vertices3d() @ rot.T + pos)[:, 2]))
+        return lowest < TABLE_TOP_Z + self.config.table_clearance
+
+    def can_regrasp(self, ep: ExpertEpisode) -> bool:
+        """Whether the episode may regrasp now: fewer than ``max_regrasps`` so far, and the
+        regrasp, a new ``YAW`` and the grasp up to the end of its ``LIFT`` would be over by
+        the config's ``regrasp_deadline`` (GraspRoll-v0 fails an object that still touches
+        the table after 10 s)."""
+        cfg = self.config
+        if ep.regrasps >= cfg.max_regrasps or not ep.home:
+            return False
+        phases = (cfg.yaw_time, cfg.approach_time, cfg.descend_time, cfg.close_time)
+        roll = ep.targets.get("mount_roll", ep.home["mount_roll"])
+        needed = self.regrasp_time(roll, ep.home["mount_roll"]) + sum(phases) + cfg.lift_time
+        return ep.clock + needed <= cfg.regrasp_deadline
+
+    def _fallen(self, ep: ExpertEpisode, obs: FloatArray) -> bool:
+        """``TURN`` and ``TRANSPORT``: whether the object has been seen on the table for the
+        config's ``table_seen_time`` in a row and the episode may regrasp."""
+        if self.seen_on_table(obs):
+            ep.seen_on_table += self.dt
+        else:
+            ep.seen_on_table = 0.0
+        seen = ep.seen_on_table + 1e-9 >= self.config.table_seen_time  # sums of dt round down
+        return seen and self.can_regrasp(ep)
 
     def _settle(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Level the palm (if it kept its tilt through the landing) until the object has been

@@ -60,6 +60,15 @@ def _planned(policy: ExpertPolicy, obs: dict[str, np.ndarray], phase: Phase) -> 
     return episode
 
 
+def _lifted(policy: ExpertPolicy, obs: dict[str, np.ndarray]) -> np.ndarray:
+    """The observation vector with the object seen ``lift_height`` above where it lies."""
+    vector = obs["observation"].copy()
+    block = policy.layout.blocks["vision"]
+    corners = vector[block].reshape(-1, 3) + np.array([0.0, 0.0, CFG.lift_height])
+    vector[block] = corners.ravel()
+    return vector
+
+
 def test_a_new_episode_starts_at_yaw_palm_down_and_at_roll_palm_up(grasp: Any, palm: Any) -> None:
     for (_, policy, obs), phase in ((grasp, Phase.YAW), (palm, Phase.ROLL)):
         episode = _episode(policy, obs)
@@ -165,7 +174,7 @@ def test_lift_raises_the_hand_by_the_lift_height_holding_the_object(grasp: Any) 
     assert halfway.next_phase is None
     assert halfway.targets["mount_z"] == pytest.approx(z0 + 0.5 * CFG.lift_height)
     episode.t = CFG.lift_time
-    end = policy.decide(episode, obs["observation"])
+    end = policy.decide(episode, _lifted(policy, obs))
     assert end.next_phase is Phase.TURN and end.next_start is not None
     assert end.next_start["mount_z"] == pytest.approx(z0 + CFG.lift_height)
     assert {j for j in end.targets if end.targets[j] != end.next_start[j]} <= GRASP_JOINTS
@@ -176,7 +185,7 @@ def test_turn_ends_palm_up_and_starts_the_transport(grasp: Any) -> None:
     episode = _planned(policy, obs, Phase.TURN)
     assert abs(episode.start["mount_roll"]) > 3.0  # palm-down
     episode.t = CFG.turn_time
-    end = policy.decide(episode, obs["observation"])
+    end = policy.decide(episode, _lifted(policy, obs))
     assert end.next_phase is Phase.TRANSPORT and end.next_start is not None
     assert end.next_start["mount_roll"] == pytest.approx(0.0)
 
