@@ -34,10 +34,6 @@ class ExpertConfig:
         thumb_squeeze: The same for the thumb, whose inverse kinematics often ends a few mm
             short of the planned contact (THJ3 and THJ4 at their limits); deeper squeezes
             were measured in docs/notes/full_expert.md ("The grasp's hold").
-        grasp_straddle: Whether the grasp moves the middle and ring fingers along the joining
-            edges after the thumb, whose reach ends short of the faces' middle, so that it
-            presses between them (``plan_grasp(straddle=...)``; docs/notes/full_expert.md,
-            "The grasp's hold, second pass").
         grasp_span: The thumb-finger span (m): the least and largest distance between two
             opposing faces the grasp takes (:func:`controllers.grasp.choose_grasp_faces`).
             Measured on rectangles 30 mm tall and 40 mm long, 0.1 and 1 kg, seeds 0 and 1,
@@ -131,7 +127,6 @@ class ExpertConfig:
     grasp_depth: float = 0.025
     grasp_squeeze: float = 0.004
     thumb_squeeze: float = 0.004
-    grasp_straddle: bool = True
     grasp_span: tuple[float, float] = (0.012, 0.065)
     held_gain: float = 0.1
     drop_spot: tuple[float, float] = (0.0, 0.02)

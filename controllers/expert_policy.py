@@ -504,7 +504,6 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
                 thumb_squeeze=cfg.thumb_squeeze,
                 depth=cfg.grasp_depth,
                 span=cfg.grasp_span,
-                straddle=cfg.grasp_straddle,
             )
         except NoGraspError:
             if ep.regrasps == 0:

@@ -427,7 +427,6 @@ def plan_grasp(
     posture: dict[str, float] | None = None,
     depth: float = 0.0,
     span: tuple[float, float] = GRASP_SPAN,
-    straddle: bool = True,
 ) -> GraspPlan:
     """Contact points on two opposing faces (:func:`choose_grasp_faces`) and the hand pose
     reaching them.
@@ -444,11 +443,6 @@ def plan_grasp(
         depth: How far (m) beyond the contacts, away from the palm along its normal, the
             fingertips are aimed.
         span: The thumb-finger span (m), see :data:`GRASP_SPAN`.
-        straddle: Move the middle and ring fingers' contacts along the joining edges by as
-            much as the thumb, solved first, ends off its own (at most 0.8 of their
-            spread, so the centre of mass stays between them), and solve again: the thumb,
-            whose reach ends short of the faces' middle, then presses between the two
-            fingers instead of opposite the middle finger alone.
 
     Raises:
         NoGraspError: No pair of opposing faces fits the hand (:func:`choose_grasp_faces`).
@@ -494,16 +488,6 @@ def plan_grasp(
         **posture,
     }
     solved, error = kin.solve_ik(targets(0.0), joints, start, iterations=400)
-    if straddle:
-        # The thumb ends short of its aim along the joining edges (its reach): move the
-        # finger pair along the edges after it, so that the thumb presses between them,
-        # but no further than keeps the centre of mass between the two fingers.
-        miss = float((kin.tip("TH") - targets(0.0)["TH"]) @ edge)
-        shift = float(np.clip(miss, -0.8 * spread, 0.8 * spread))
-        for finger in ("MF", "RF"):
-            contacts[finger] = contacts[finger] + shift * edge
-            points[finger] = points[finger] + shift * edge
-        solved, error = kin.solve_ik(targets(0.0), joints, solved, iterations=400)
     slides = {j: solved[j] for j in ("mount_x", "mount_y", "mount_z")}
     finger_joints = tuple(j for j in joints if not j.startswith("mount"))
     thumb_in = squeeze if thumb_squeeze is None else thumb_squeeze

@@ -182,31 +182,3 @@ def test_a_grasp_on_faces_that_barely_face_each_other_gives_way_to_one_that_face
 def test_every_catalogue_pair_faces_fully_so_the_overlap_rule_leaves_their_grasps() -> None:
     for name in prism_names():
         assert all(p.overlap == pytest.approx(1.0) for p in grasp_pairs(get_prism(name))), name
-
-
-def test_the_fingers_straddle_the_thumb_where_its_reach_ends_along_the_edges() -> None:
-    """family:2026:0's thumb ends about a centimetre along the edges from the faces' middle:
-    the straddling plan moves both fingers that way, by one amount, and no further than keeps
-    the centre of mass between them; the thumb's tip then lies between theirs."""
-    env = gym.make("palm_roll_env:GraspRoll-v0", prism="family:2026:0")
-    obs, _ = env.reset(seed=0)
-    base = env.unwrapped
-    pos, rot = base.sim.object_pose()
-    arm = obs["observation"][base.observation_layout.blocks["arm_qpos"]].copy()
-    arm[ARM_JOINTS.index("mount_yaw")] = math.pi
-    spec = base.prior.prism
-    env.close()
-    kin = HandKinematics()
-    plain = plan_grasp(kin, spec, pos, rot, arm, depth=0.025, straddle=False)
-    plan = plan_grasp(kin, spec, pos, rot, arm, depth=0.025)
-    edge = rot[:, 0]
-    shifts = [float((plan.contacts[f] - plain.contacts[f]) @ edge) for f in ("MF", "RF")]
-    assert shifts[0] == pytest.approx(shifts[1]) and abs(shifts[0]) > 0.002
-    assert abs(shifts[0]) <= 0.8 * 0.01 + 1e-12
-    assert plan.contacts["TH"] == pytest.approx(plain.contacts["TH"])
-    com = pos + rot @ spec.com
-    ends = sorted(float((plan.contacts[f] - com) @ edge) for f in ("MF", "RF"))
-    assert ends[0] < 0.0 < ends[1]
-    kin.set_named(plan.joints)
-    tips = sorted(float(kin.tip(f) @ edge) for f in ("MF", "RF"))
-    assert tips[0] < float(kin.tip("TH") @ edge) < tips[1]
