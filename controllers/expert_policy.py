@@ -199,6 +199,9 @@ class ExpertEpisode:
         seen_on_table: Time (s) the object has been seen on the table in a row, in ``TURN``
             and ``TRANSPORT``.
         gave_up: A regrasp found no grasp: the hand stays where it is.
+        yaw_goal: The mount yaw (rad) ``YAW`` turns to: None is pi (the table's start, the
+            joining edges along world y); a regrasp's ``YAW`` sets it at its first step from
+            the object's seen pose (:meth:`ExpertPolicy.yaw_along_edges`).
     """
 
     phase: Phase
@@ -233,6 +236,7 @@ class ExpertEpisode:
     regrasps: int = 0
     seen_on_table: float = 0.0
     gave_up: bool = False
+    yaw_goal: float | None = None
 
     def enter(self, phase: Phase, start: Mapping[str, float]) -> None:
         """Begin ``phase`` at time 0, its blends starting from the joint targets ``start``."""
@@ -254,6 +258,7 @@ class ExpertEpisode:
         self.landing = None
         self.released_by = None
         self.seen_on_table = 0.0
+        self.yaw_goal = None
         self.regrasps += 1
 
 
@@ -482,7 +487,10 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
     def _yaw(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Turn the palm-down hand about the vertical; at the end plan the grasp from the
         corners averaged meanwhile (the object rests on the table)."""
-        goal = {**ep.start, "mount_yaw": math.pi}
+        if ep.yaw_goal is None and ep.regrasps > 0:
+            ep.yaw_goal = self.yaw_along_edges(obs, ep.start["mount_yaw"])
+        yaw = math.pi if ep.yaw_goal is None else ep.yaw_goal
+        goal = {**ep.start, "mount_yaw": yaw}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.yaw_time))
         ep.table.add(self.layout.vision(obs))
         if ep.t < self.config.yaw_time or ep.gave_up:
@@ -613,6 +621,22 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             return PhaseStep(target)
         ep.forget_grasp(cfg.held_gain)
         return PhaseStep(target, Phase.YAW)
+
+    def yaw_along_edges(self, obs: FloatArray, yaw: float) -> float:
+        """The mount yaw (rad), nearest to the present ``yaw`` within the joint's range, that
+        turns the palm-down hand's x axis along the joining edges of the object as seen
+        (either way along them: the grasp takes both). A fallen object may lie turned
+        about the vertical; the grasp keeps the edges along the hand's x axis."""
+        _, rot = self._object_pose(obs)
+        _, palm_rot = self.layout.palm_pose(obs)
+        edge, hand_x = rot[:, 0], palm_rot[:, 0]
+        turn = math.atan2(float(edge[1]), float(edge[0])) - math.atan2(
+            float(hand_x[1]), float(hand_x[0])
+        )
+        turn = math.remainder(turn, math.pi)  # the edges have no direction
+        limit = math.pi - 1e-6
+        options = [yaw + turn + k * math.pi for k in range(-2, 3)]
+        return min((y for y in options if abs(y) <= limit), key=lambda y: abs(y - yaw))
 
     def regrasp_time(self, roll: float, home_roll: float) -> float:
         """Duration (s) of ``REGRASP`` from a hand at mount roll ``roll`` back to the

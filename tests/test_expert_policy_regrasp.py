@@ -11,7 +11,7 @@ import pytest
 
 from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.expert_policy import ExpertEpisode, ExpertPolicy, Phase
-from palm_roll_env.constants import HAND_JOINTS
+from palm_roll_env.constants import ARM_JOINTS, HAND_JOINTS
 
 CFG = DEFAULT_EXPERT_CONFIG
 
@@ -160,3 +160,36 @@ def test_the_config_refuses_a_negative_or_fractional_regrasp_count() -> None:
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="max_regrasps"):
             ExpertConfig(max_regrasps=bad)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("turn", [math.radians(70.0), math.radians(-35.0)])
+def test_a_regrasp_turns_the_hand_along_the_edges_of_an_object_turned_on_the_table(
+    grasp: Any, turn: float
+) -> None:
+    _, policy, obs = grasp
+    episode = _at(policy, obs, Phase.YAW)
+    episode.forget_grasp(CFG.held_gain)
+    vector = obs["observation"].copy()
+    block = policy.layout.blocks["vision"]
+    corners = vector[block].reshape(-1, 3)
+    centre = corners.mean(axis=0)
+    c, s = math.cos(turn), math.sin(turn)
+    about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    vector[block] = ((corners - centre) @ about_z.T + centre).ravel()
+    episode.t = policy.dt
+    policy.decide(episode, vector)
+    assert episode.yaw_goal is not None and abs(episode.yaw_goal) <= math.pi
+    _, rot = policy._pose.pose(vector[block].reshape(-1, 3))
+    arm = vector[policy.layout.blocks["arm_qpos"]].copy()
+    arm[ARM_JOINTS.index("mount_yaw")] = episode.yaw_goal
+    policy.kin.set_joints(np.zeros(24), arm)
+    _, palm_rot = policy.kin.palm_pose()
+    assert abs(float(palm_rot[:, 0] @ rot[:, 0])) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_first_yaw_turns_to_the_tables_start_not_to_the_seen_edges(grasp: Any) -> None:
+    _, policy, obs = grasp
+    episode = policy.new_episode(obs["observation"], obs["desired_goal"])
+    episode.t = CFG.yaw_time
+    step = policy.decide(episode, obs["observation"])
+    assert episode.yaw_goal is None and step.targets["mount_yaw"] == pytest.approx(math.pi)
