@@ -344,7 +344,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
     :meth:`predict` raises :class:`controllers.grasp.NoGraspError` (a ``ValueError`` naming
     the prism's widths and the thumb-finger span) when a palm-down episode starts with a
     prism no two opposing faces of which fit the span, or, at the end of ``YAW``, when no
-    pair that does lies across the hand as the object rests on the table.
+    pair that does lies across the hand as the object rests on the table (after a regrasp
+    it gives up instead: the hand stays where it is).
     """
 
     def __init__(
