@@ -117,6 +117,10 @@ class ExpertConfig:
             back to palm-down on top.
         regrasp_rise: Height (m) the hand rises in ``REGRASP``.
         max_regrasps: How many times an episode regrasps at most.
+        regrasp_yaw_slack: A regrasp's ``YAW`` that would turn the hand past the mount
+            yaw's range (+-pi; the first grasp is at pi) by less than this (rad) stops at
+            the range's end rather than going round the other way
+            (``ExpertPolicy.yaw_along_edges``).
         regrasp_edge_tilt: A regrasp gives up on an object whose joining edges are seen
             tilted more than this (rad) out of the horizontal (fallen onto an end face, where
             the grasp, which keeps the edges along the hand's x axis, has no pose).
@@ -165,6 +169,7 @@ class ExpertConfig:
     regrasp_time: float = 0.5
     regrasp_rise: float = 0.06
     max_regrasps: int = 2
+    regrasp_yaw_slack: float = 0.15
     regrasp_edge_tilt: float = math.radians(30.0)
     regrasp_deadline: float = TABLE_TIME_LIMIT
 
@@ -206,6 +211,7 @@ class ExpertConfig:
             "regrasp_rise",
             "regrasp_deadline",
             "regrasp_edge_tilt",
+            "regrasp_yaw_slack",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

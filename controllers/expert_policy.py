@@ -489,7 +489,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         """Turn the palm-down hand about the vertical; at the end plan the grasp from the
         corners averaged meanwhile (the object rests on the table)."""
         if ep.yaw_goal is None and ep.regrasps > 0:
-            ep.yaw_goal = self.yaw_along_edges(obs, ep.start["mount_yaw"])
+            ep.yaw_goal = self.yaw_along_edges(obs)
         yaw = math.pi if ep.yaw_goal is None else ep.yaw_goal
         goal = {**ep.start, "mount_yaw": yaw}
         target = _blend(ep.start, goal, _smooth(ep.t / self.config.yaw_time))
@@ -623,21 +623,35 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         ep.forget_grasp(cfg.held_gain)
         return PhaseStep(target, Phase.YAW)
 
-    def yaw_along_edges(self, obs: FloatArray, yaw: float) -> float:
-        """The mount yaw (rad), nearest to the present ``yaw`` within the joint's range, that
-        turns the palm-down hand's x axis along the joining edges of the object as seen
-        (either way along them: the grasp takes both). A fallen object may lie turned
-        about the vertical; the grasp keeps the edges along the hand's x axis."""
+    def yaw_along_edges(self, obs: FloatArray) -> float:
+        """The mount yaw (rad) that turns the palm-down hand's x axis along the object's x
+        axis as seen (its joining edges, the same way round: the palm expert tracks the
+        faces in the object's order, and the grasp's x-alignment too). A fallen object may
+        lie turned about the vertical. The turn from the observed mount yaw is the shortest;
+        one that would pass the joint's range by less than the config's
+        ``regrasp_yaw_slack`` stops at the range's end, a longer one goes round the other
+        way."""
         _, rot = self._object_pose(obs)
         _, palm_rot = self.layout.palm_pose(obs)
+        yaw = float(obs[self.layout.blocks["arm_qpos"]][_ARM["mount_yaw"]])
         edge, hand_x = rot[:, 0], palm_rot[:, 0]
         turn = math.atan2(float(edge[1]), float(edge[0])) - math.atan2(
             float(hand_x[1]), float(hand_x[0])
         )
-        turn = math.remainder(turn, math.pi)  # the edges have no direction
-        limit = math.pi - 1e-6
-        options = [yaw + turn + k * math.pi for k in range(-2, 3)]
-        return min((y for y in options if abs(y) <= limit), key=lambda y: abs(y - yaw))
+        return self.yaw_goal(yaw, turn, self.config.regrasp_yaw_slack)
+
+    @staticmethod
+    def yaw_goal(yaw: float, turn: float, slack: float) -> float:
+        """The mount yaw within its range (+-pi) that turns the hand by ``turn`` (rad, taken
+        the short way round) from ``yaw``: at the range's end when the turn passes it by at
+        most ``slack``, else the same orientation reached the other way round."""
+        goal = yaw + math.remainder(turn, 2.0 * math.pi)
+        limit = math.pi
+        if abs(goal) <= limit:
+            return goal
+        if abs(goal) - limit <= slack:
+            return math.copysign(limit, goal)
+        return goal - math.copysign(2.0 * math.pi, goal)
 
     def regrasp_time(self, roll: float, home_roll: float) -> float:
         """Duration (s) of ``REGRASP`` from a hand at mount roll ``roll`` back to the

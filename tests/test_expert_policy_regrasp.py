@@ -162,7 +162,7 @@ def test_the_config_refuses_a_negative_or_fractional_regrasp_count() -> None:
             ExpertConfig(max_regrasps=bad)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("turn", [math.radians(70.0), math.radians(-35.0)])
+@pytest.mark.parametrize("turn", [math.radians(70.0), math.radians(-35.0), math.radians(170.0)])
 def test_a_regrasp_turns_the_hand_along_the_edges_of_an_object_turned_on_the_table(
     grasp: Any, turn: float
 ) -> None:
@@ -184,7 +184,7 @@ def test_a_regrasp_turns_the_hand_along_the_edges_of_an_object_turned_on_the_tab
     arm[ARM_JOINTS.index("mount_yaw")] = episode.yaw_goal
     policy.kin.set_joints(np.zeros(24), arm)
     _, palm_rot = policy.kin.palm_pose()
-    assert abs(float(palm_rot[:, 0] @ rot[:, 0])) == pytest.approx(1.0, abs=1e-6)
+    assert float(palm_rot[:, 0] @ rot[:, 0]) == pytest.approx(1.0, abs=1e-6)  # same way round
 
 
 def test_the_first_yaw_turns_to_the_tables_start_not_to_the_seen_edges(grasp: Any) -> None:
@@ -193,3 +193,14 @@ def test_the_first_yaw_turns_to_the_tables_start_not_to_the_seen_edges(grasp: An
     episode.t = CFG.yaw_time
     step = policy.decide(episode, obs["observation"])
     assert episode.yaw_goal is None and step.targets["mount_yaw"] == pytest.approx(math.pi)
+
+
+def test_a_regrasp_turn_just_past_the_yaw_range_stops_at_its_end() -> None:
+    """From the first grasp's yaw pi a small turn beyond the range stops at pi, a larger one
+    goes round the other way to the same orientation, one inside the range is taken."""
+    slack = CFG.regrasp_yaw_slack
+    assert ExpertPolicy.yaw_goal(math.pi, 0.5 * slack, slack) == pytest.approx(math.pi)
+    assert ExpertPolicy.yaw_goal(math.pi, -0.3, slack) == pytest.approx(math.pi - 0.3)
+    beyond = ExpertPolicy.yaw_goal(math.pi, 0.5, slack)
+    assert beyond == pytest.approx(0.5 - math.pi)
+    assert ExpertPolicy.yaw_goal(0.2, 2.0 * math.pi + 0.1, slack) == pytest.approx(0.3)
