@@ -121,6 +121,10 @@ class ExpertConfig:
             yaw's range (+-pi; the first grasp is at pi) by less than this (rad) stops at
             the range's end rather than going round the other way
             (``ExpertPolicy.yaw_along_edges``).
+        regrasp_yaw_deadband: A regrasp's ``YAW`` keeps the present yaw when the object is
+            seen turned less than this (rad) from the hand's x axis: the turn is read from
+            one vision reading, whose error at 5 mm noise (several degrees) misaligned the
+            hand on objects that had hardly turned (family:2026:13, 2 of 6 lost).
         regrasp_edge_tilt: A regrasp gives up on an object whose joining edges are seen
             tilted more than this (rad) out of the horizontal (fallen onto an end face, where
             the grasp, which keeps the edges along the hand's x axis, has no pose).
@@ -170,6 +174,7 @@ class ExpertConfig:
     regrasp_rise: float = 0.06
     max_regrasps: int = 2
     regrasp_yaw_slack: float = 0.15
+    regrasp_yaw_deadband: float = math.radians(15.0)
     regrasp_edge_tilt: float = math.radians(30.0)
     regrasp_deadline: float = TABLE_TIME_LIMIT
 
@@ -212,6 +217,7 @@ class ExpertConfig:
             "regrasp_deadline",
             "regrasp_edge_tilt",
             "regrasp_yaw_slack",
+            "regrasp_yaw_deadband",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

@@ -630,7 +630,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         lie turned about the vertical. The turn from the observed mount yaw is the shortest;
         one that would pass the joint's range by less than the config's
         ``regrasp_yaw_slack`` stops at the range's end, a longer one goes round the other
-        way."""
+        way; one smaller than ``regrasp_yaw_deadband`` is not made (the present yaw)."""
         _, rot = self._object_pose(obs)
         _, palm_rot = self.layout.palm_pose(obs)
         yaw = float(obs[self.layout.blocks["arm_qpos"]][_ARM["mount_yaw"]])
@@ -638,6 +638,9 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         turn = math.atan2(float(edge[1]), float(edge[0])) - math.atan2(
             float(hand_x[1]), float(hand_x[0])
         )
+        turn = math.remainder(turn, 2.0 * math.pi)
+        if abs(turn) < self.config.regrasp_yaw_deadband:
+            return yaw  # turned less than the noise of one reading: as the first grasp
         return self.yaw_goal(yaw, turn, self.config.regrasp_yaw_slack)
 
     @staticmethod

@@ -162,7 +162,7 @@ def test_the_config_refuses_a_negative_or_fractional_regrasp_count() -> None:
             ExpertConfig(max_regrasps=bad)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("turn", [math.radians(70.0), math.radians(-35.0), math.radians(170.0)])
+@pytest.mark.parametrize("turn", [math.radians(70.0), math.radians(-35.0), math.radians(150.0)])
 def test_a_regrasp_turns_the_hand_along_the_edges_of_an_object_turned_on_the_table(
     grasp: Any, turn: float
 ) -> None:
@@ -204,3 +204,25 @@ def test_a_regrasp_turn_just_past_the_yaw_range_stops_at_its_end() -> None:
     beyond = ExpertPolicy.yaw_goal(math.pi, 0.5, slack)
     assert beyond == pytest.approx(0.5 - math.pi)
     assert ExpertPolicy.yaw_goal(0.2, 2.0 * math.pi + 0.1, slack) == pytest.approx(0.3)
+
+
+def test_a_regrasp_keeps_the_yaw_for_an_object_that_has_hardly_turned(grasp: Any) -> None:
+    """The fixture's hand (yaw 0) has its x axis against the cube's: the cube turned by pi
+    plus a little lies along it, by pi plus more than the dead band does not."""
+    _, policy, obs = grasp
+    vector = obs["observation"].copy()
+    block = policy.layout.blocks["vision"]
+    corners = vector[block].reshape(-1, 3)
+    centre = corners.mean(axis=0)
+    yaw = float(vector[policy.layout.blocks["arm_qpos"]][ARM_JOINTS.index("mount_yaw")])
+    band = CFG.regrasp_yaw_deadband
+    for extra, expected in ((0.5 * band, yaw), (2.0 * band, None)):
+        c, s = math.cos(math.pi + extra), math.sin(math.pi + extra)
+        about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        seen = vector.copy()
+        seen[block] = ((corners - centre) @ about_z.T + centre).ravel()
+        goal = policy.yaw_along_edges(seen)
+        if expected is not None:
+            assert goal == pytest.approx(expected)
+        else:
+            assert abs(goal - yaw) > band
