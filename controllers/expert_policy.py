@@ -40,10 +40,11 @@ machine over the :class:`Phase` members, in this order:
 
 ``REGRASP`` -- when the object is seen still on the table at the end of ``LIFT`` (the grasp
    did not lift it), or back on it during ``TURN`` or ``TRANSPORT`` (it fell out), the hand
-   opens, rises and turns palm-down again, and the episode starts over at ``YAW``: the
-   object's pose is averaged anew and the grasp planned from it. Only while the new lift can
-   end before GraspRoll-v0's table time limit (the config's ``regrasp_deadline``), at most
-   ``max_regrasps`` times (:meth:`ExpertPolicy.can_regrasp`).
+   opens, rises and turns palm-down again, and the episode starts over at ``YAW``, which
+   turns the hand's x axis along the object's as seen (a fallen object may lie turned about
+   the vertical): the object's pose is averaged anew and the grasp planned from it. Only
+   while the new lift can end before GraspRoll-v0's table time limit (the config's
+   ``regrasp_deadline``), at most ``max_regrasps`` times (:meth:`ExpertPolicy.can_regrasp`).
 
 Each phase has one handler method: it reads the observation and the episode's state
 (:class:`ExpertEpisode`), returns the joint targets to command and the next phase
