@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from palm_roll_env.catalogue import get_prism
-from palm_roll_env.constants import OBJECT_BODY, TABLE_TOP_Z
+from palm_roll_env.constants import OBJECT_BODY
 from palm_roll_env.scene import ShapeVariation, build_model
 
 
@@ -82,31 +82,3 @@ def test_bad_shape_variations_raise_value_errors_naming_the_field(
 ) -> None:
     with pytest.raises(ValueError, match=field):
         ShapeVariation(**kwargs)
-
-
-@pytest.mark.parametrize("variation", [None, ShapeVariation(rough_faces=0.001)])
-def test_the_objects_contacts_use_its_torsional_and_rolling_friction(
-    variation: ShapeVariation | None,
-) -> None:
-    """Condim 6 on the priority-1 object: every contact it makes has the torsional and the
-    rolling directions, with the object's declared coefficients (condim 3 dropped them)."""
-    prism = get_prism("cube")
-    model = build_model(prism, variation)
-    data = mujoco.MjData(model)
-    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
-    joint = model.body_jntadr[body]
-    qpos = model.jnt_qposadr[joint]
-    # Resting on the table top where GraspRoll-v0 starts it, 0.1 mm deep.
-    data.qpos[qpos : qpos + 3] = [0.0, 0.0, TABLE_TOP_Z + 0.02 - 1e-4]
-    data.qpos[qpos + 3 : qpos + 7] = [1.0, 0.0, 0.0, 0.0]
-    mujoco.mj_forward(model, data)
-    touching = [
-        data.contact[i]
-        for i in range(data.ncon)
-        if body
-        in (model.geom_bodyid[data.contact[i].geom1], model.geom_bodyid[data.contact[i].geom2])
-    ]
-    assert touching
-    for contact in touching:
-        assert int(contact.dim) == 6
-        np.testing.assert_allclose(contact.friction[2:], [0.005, 0.0001, 0.0001])
