@@ -13,10 +13,6 @@ mount, the table, lights and cameras) and adds the object described by a
 * its geoms have contact ``priority`` 1, so the object's friction coefficient and contact
   softness are the ones used in every contact with the hand and the table (MuJoCo otherwise
   takes the larger friction of the two);
-* its contacts have ``condim`` 6 (:data:`_OBJECT_CONDIM`): sliding, torsional and rolling
-  friction, so that the torsional and rolling coefficients of its friction vector act
-  (MuJoCo's default condim 3 ignores them; a two-point pinch then let the held object spin
-  freely about the line through its contacts, docs/notes/full_expert.md);
 * its contacts are stiffer than MuJoCo's default (``solref`` time constant 5 ms instead of
   20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of
   2.2 mm, and rests on a face 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid
@@ -44,9 +40,6 @@ __all__ = ["ShapeVariation", "build_model", "build_spec"]
 #: The object's friction vector is (sliding, torsional, rolling); these are the last two.
 _TORSIONAL_FRICTION = 0.005
 _ROLLING_FRICTION = 0.0001
-#: Contact dimensionality of the object's geoms: 6 = normal, two sliding, torsional and two
-#: rolling directions (the priority-1 object's condim is the one its contacts use).
-_OBJECT_CONDIM = 6
 #: Contact time constant (s) and damping ratio of the object's contacts.
 _OBJECT_SOLREF = (0.005, 1.0)
 #: Largest accepted bump height for rough faces (m).
@@ -136,7 +129,6 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
             meshname=mesh.name,
             friction=friction,
             priority=1,
-            condim=_OBJECT_CONDIM,
             solref=list(_OBJECT_SOLREF),
             density=0.0,
             rgba=[0.85, 0.45, 0.15, 1.0],
@@ -192,7 +184,6 @@ def _add_bumps(
                 pos=[x, float(centre_yz[0]), float(centre_yz[1])],
                 friction=friction,
                 priority=1,
-                condim=_OBJECT_CONDIM,
                 solref=list(_OBJECT_SOLREF),
                 density=0.0,
                 rgba=[0.6, 0.3, 0.1, 1.0],
