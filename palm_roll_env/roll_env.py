@@ -799,8 +799,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
     ) -> tuple[dict[str, NDArray[np.float64]], float, bool, dict[str, Any]]:
         """One env step of a checked action ``a``: obs, reward, terminated, info."""
         previous = self._last_obs
-        if previous is None:
-            raise RuntimeError("call reset() before step()")
+        assert previous is not None  # step() refused a step before reset()
         self._apply_action(a)
         sim = self.sim
         if self._perturber is not None:
