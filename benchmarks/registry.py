@@ -37,6 +37,7 @@ __all__ = [
     "controller_env_kwargs",
     "controller_names",
     "controller_spec",
+    "grasp_refusal",
     "make_controller",
     "register_controller",
 ]
@@ -157,7 +158,7 @@ def _full_expert(corrections: bool) -> PolicyFactory:
 NO_GRASP = "no_grasp"
 
 
-def _grasp_refusal(env_id: str, prior: PrismSpec, env_kwargs: Mapping[str, Any]) -> str | None:
+def grasp_refusal(env_id: str, prior: PrismSpec, env_kwargs: Mapping[str, Any]) -> str | None:
     """:data:`NO_GRASP` when the full expert would start palm-down over the table
     (GraspRoll-v0) and its grasp planner finds no pair of opposing faces across the hand and
     within its span as the prism rests on its initial face
@@ -220,12 +221,12 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "expert-grasp": ControllerSpec(
         _full_expert(True),
         "ExpertPolicy: grasp, turn, release, roll, finger corrections",
-        refuses=_grasp_refusal,
+        refuses=grasp_refusal,
     ),
     "expert-grasp-nocorr": ControllerSpec(
         _full_expert(False),
         "ExpertPolicy with the finger corrections switched off",
-        refuses=_grasp_refusal,
+        refuses=grasp_refusal,
     ),
 }
 
@@ -239,15 +240,17 @@ def register_controller(
     replace: bool = False,
     prepare: Callable[[PrismSpec], None] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
+    refuses: Callable[[str, PrismSpec, Mapping[str, Any]], str | None] | None = None,
 ) -> None:
     """Add controller ``name`` (``factory(env) -> policy``) to :data:`CONTROLLERS`;
-    ``env_kwargs``: the env keywords it needs (see :class:`ControllerSpec`)."""
+    ``env_kwargs``: the env keywords it needs; ``refuses``: which tasks it skips (see
+    :class:`ControllerSpec`; a variant of the full expert passes :func:`grasp_refusal`)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"controller name must be a non-empty string, got {name!r}")
     if name in CONTROLLERS and not replace:
         raise ValueError(f"controller {name!r} is already registered (pass replace=True)")
     pairs = tuple(sorted((env_kwargs or {}).items()))
-    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare, pairs)
+    CONTROLLERS[name] = ControllerSpec(factory, description, check, prepare, pairs, refuses)
 
 
 def controller_env_kwargs(name: str) -> dict[str, Any]:

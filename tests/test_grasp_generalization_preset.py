@@ -19,7 +19,7 @@ from benchmarks.grid import (
     grasp_generalization_grid,
     preset_grid,
 )
-from benchmarks.registry import NO_GRASP
+from benchmarks.registry import CONTROLLERS, NO_GRASP, grasp_refusal, register_controller
 from benchmarks.report import success_table
 from benchmarks.results import SKIP_COLUMN, UNREACHABLE, read_results
 from controllers.expert_policy import ExpertPolicy, Phase
@@ -93,6 +93,19 @@ def test_a_prism_no_grasp_holds_is_skipped_for_the_grasping_expert_only() -> Non
     # A pair the roll's plan rules out keeps the plan's reason.
     trapezoid = Cell.make("naive", prism="trapezoid", initial_face=0, target_face=2)
     assert trapezoid.skip_reason() == "beyond_friction"
+
+
+def test_a_registered_variant_of_the_full_expert_skips_what_its_grasp_refuses(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setitem(CONTROLLERS, "variant", CONTROLLERS["expert-grasp"])
+    face = _lowest_resting_face(NO_GRASP_PRISM)
+    kwargs = {"prism": NO_GRASP_PRISM, "initial_face": face, "target_face": face}
+    factory = CONTROLLERS["expert-grasp"].factory
+    register_controller("variant", factory, replace=True)
+    assert Cell.make("variant", "GraspRoll-v0", **kwargs).skip_reason() is None
+    register_controller("variant", factory, replace=True, refuses=grasp_refusal)
+    assert Cell.make("variant", "GraspRoll-v0", **kwargs).skip_reason() == NO_GRASP
 
 
 def test_run_grid_skips_a_prism_no_grasp_holds_and_counts_it_by_its_reason(
