@@ -15,6 +15,7 @@ from __future__ import annotations
 
 # The shipped RL baselines ("ppo", "sac", "bc") register themselves in the controller registry.
 import benchmarks.baselines  # noqa: F401
+from benchmarks.confidence import wilson_interval
 from benchmarks.evaluate import EpisodeError, run_episode, run_grid
 from benchmarks.fig7 import fig7, run_fig7
 from benchmarks.grid import PRESETS, Cell, Grid, preset_grid, product_grid
@@ -24,7 +25,7 @@ from benchmarks.registry import (
     make_controller,
     register_controller,
 )
-from benchmarks.report import success_table
+from benchmarks.report import outcome_summary, success_table
 from benchmarks.results import ROW_COLUMNS, ResultRow, read_results
 
 __all__ = [
@@ -38,6 +39,7 @@ __all__ = [
     "ResultRow",
     "fig7",
     "make_controller",
+    "outcome_summary",
     "preset_grid",
     "product_grid",
     "read_results",
@@ -46,4 +48,5 @@ __all__ = [
     "run_fig7",
     "run_grid",
     "success_table",
+    "wilson_interval",
 ]

@@ -50,7 +50,7 @@ from benchmarks.grid import (
 from benchmarks.ray_backend import add_arguments as add_backend_arguments
 from benchmarks.ray_backend import run_grid_backend
 from benchmarks.registry import ControllerUnavailableError, check_controller, controller_names
-from benchmarks.report import success_table, write_report
+from benchmarks.report import report_text, write_report
 from benchmarks.results import read_results
 from benchmarks.tools import landing, soak
 from palm_roll_env.catalogue import prism_names
@@ -363,7 +363,7 @@ def _evaluate(args: argparse.Namespace) -> None:
         rows = run_grid_backend(
             grid, args.workers, backend=args.backend, ray_address=args.ray_address, **options
         )
-    print(success_table(rows), end="")
+    print(report_text(rows), end="")
     written = [str(p) for p in (out, args.csv) if p is not None]
     print(f"{len(rows)} episodes written to {' and '.join(written)}", file=sys.stderr)
 

@@ -1,4 +1,4 @@
-"""The success-rate table of a benchmark run, in markdown.
+"""The success-rate tables of a benchmark run, in markdown.
 
 One table row per configuration (prism, faces to roll, mass, friction, vision noise, and any
 other env keyword that varies in the results), one column per controller, side by side
@@ -6,6 +6,9 @@ other env keyword that varies in the results), one column per controller, side b
 "-" in a configuration column means the keyword was not passed (the prism's own value).
 Episodes skipped because the roll's plan rules their face pair out (``end_reason``
 "unreachable") are left out of the rates and counted by reason in a line under the table.
+A second table (:func:`outcome_summary`) totals each controller at each vision-noise level,
+the level an issue's bars are stated at, with the success rate's 95 % interval and the
+failures by ``end_reason``; :func:`report_text` is the two together, as the CLI prints them.
 Rows come from :func:`benchmarks.evaluate.run_grid` or from its results file
 (:func:`benchmarks.results.read_results`: JSON lines or CSV).
 """
@@ -17,10 +20,17 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from benchmarks.confidence import wilson_interval
 from benchmarks.registry import controller_names
-from benchmarks.results import OUTCOME_COLUMNS, UNREACHABLE, read_results, skip_summary
+from benchmarks.results import (
+    OUTCOME_COLUMNS,
+    UNREACHABLE,
+    EndReason,
+    read_results,
+    skip_summary,
+)
 
-__all__ = ["success_table", "write_report"]
+__all__ = ["outcome_summary", "report_text", "success_table", "write_report"]
 
 #: Configuration columns always shown, with their headers.
 _SHOWN: tuple[tuple[str, str], ...] = (
@@ -120,6 +130,55 @@ def success_table(rows: Iterable[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n" + note
 
 
+#: The failures :func:`outcome_summary` counts, in column order.
+_FAILURES: tuple[EndReason, ...] = (
+    EndReason.DROPPED,
+    EndReason.TRUNCATED,
+    EndReason.SIM_UNSTABLE,
+)
+
+
+def outcome_summary(rows: Iterable[Mapping[str, Any]]) -> str:
+    """The markdown table of ``rows`` by controller and vision noise: successes with their
+    95 % Wilson interval (:func:`benchmarks.confidence.wilson_interval`) and the failures by
+    ``end_reason``; skipped episodes are left out, as in :func:`success_table`.
+
+    Raises:
+        ValueError: ``rows`` holds no episode that ran.
+    """
+    ran = [row for row in rows if row.get("end_reason") != UNREACHABLE]
+    if not ran:
+        raise ValueError("no result rows that ran to summarize")
+    present = {str(row["controller"]) for row in ran}
+    order = [name for name in controller_names() if name in present]
+    order += sorted(present - set(order))
+    groups: dict[tuple[str, Any], list[Mapping[str, Any]]] = {}
+    for row in sorted(ran, key=lambda r: _key(r.get("vision_noise_std"))):
+        groups.setdefault((str(row["controller"]), row.get("vision_noise_std")), []).append(row)
+    header = ["controller", "noise (m)", "success (95 % interval)"]
+    header += [reason.value for reason in _FAILURES]
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "|---|---|" + "--:|" * (len(header) - 2),
+    ]
+    for controller in order:
+        for (name, noise), group in groups.items():
+            if name != controller:
+                continue
+            successes = sum(bool(row["success"]) for row in group)
+            low, high = wilson_interval(successes, len(group))
+            cells = [
+                controller,
+                _text(noise),
+                f"{_rate((successes, len(group)))}, {100 * low:.0f}-{100 * high:.0f}%",
+            ]
+            cells += [
+                str(sum(row.get("end_reason") == r.value for row in group)) for r in _FAILURES
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def _splits(rows: Sequence[Mapping[str, Any]], by: Sequence[str], column: str) -> bool:
     """Whether ``column`` takes two values among rows that agree on the columns ``by``."""
     seen: dict[tuple[Any, ...], Any] = {}
@@ -136,9 +195,19 @@ def _rate(counts: Sequence[int]) -> str:
     return f"{successes}/{episodes} ({100.0 * successes / episodes:.0f}%)"
 
 
+def report_text(rows: Iterable[Mapping[str, Any]]) -> str:
+    """:func:`success_table`, then :func:`outcome_summary` when any episode ran."""
+    rows = list(rows)
+    text = success_table(rows)
+    if any(row.get("end_reason") != UNREACHABLE for row in rows):
+        text += "\n" + outcome_summary(rows)
+    return text
+
+
 def write_report(results: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> str:
-    """The table of a results file; also written to ``out`` when given."""
-    table = success_table(read_results(results))
+    """The tables of a results file (:func:`report_text`); also written to ``out`` when
+    given."""
+    table = report_text(read_results(results))
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         Path(out).write_text(table, encoding="utf-8")
