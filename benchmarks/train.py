@@ -480,6 +480,13 @@ def _fit_bc(
     callback.on_training_end()
 
 
+def _console_logger(verbose: int) -> Any:
+    """An SB3 logger that prints to stdout when ``verbose`` and writes no files."""
+    from stable_baselines3.common.logger import HumanOutputFormat, Logger
+
+    return Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else [])
+
+
 def train(
     algo: str,
     env_id: str = DEFAULT_ENV_ID,
@@ -601,6 +608,9 @@ def train(
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **hyper,
     )
+    if tensorboard is None:
+        # SB3's default logger makes an empty tempdir/SB3-<time> folder on every learn().
+        model.set_logger(_console_logger(verbose))
     curve_path = out / f"{name}_curve.csv"
     eval_path = out / f"{name}_eval.csv"
     best_path = out / f"{name}_best.zip"

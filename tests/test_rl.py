@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -80,8 +81,15 @@ def test_configs_are_data_and_copies() -> None:
 # --- train, then evaluate -------------------------------------------------------------------
 @pytest.mark.parametrize(("algo", "steps"), [("ppo", 256), ("sac", 96)])
 def test_tiny_training_saves_a_model_evaluate_loads(
-    algo: str, steps: int, tmp_path: Path, temporary_controllers: list[str]
+    algo: str,
+    steps: int,
+    tmp_path: Path,
+    temporary_controllers: list[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    scratch = tmp_path / "tempdir"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     meta = train(
         algo,
         "PalmRoll-v0",
@@ -103,6 +111,7 @@ def test_tiny_training_saves_a_model_evaluate_loads(
     assert f"--steps {steps} --seed 3" in saved["command"]
     assert saved["versions"]["stable-baselines3"] and saved["torch_threads"] == 1
     assert meta["model"] == f"{name}.zip"
+    assert list(scratch.glob("SB3-*")) == []  # no empty SB3-<time> log folder left behind
     with open(tmp_path / f"{name}_curve.csv", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert rows and tuple(rows[0]) == CURVE_COLUMNS
