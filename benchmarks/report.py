@@ -82,10 +82,7 @@ def success_table(rows: Iterable[Mapping[str, Any]]) -> str:
         if column not in shown and _splits(rows, label_columns, column):
             label_columns.append(column)
     config_columns = [c for c in columns if c not in label_columns] + label_columns
-    # Registered controllers in registration order, then any others by name.
-    present = {str(row["controller"]) for row in rows}
-    known = [name for name in controller_names() if name in present]
-    controllers = known + sorted(present - set(known))
+    controllers = _controller_order(rows)
 
     tally: dict[tuple[Any, ...], dict[str, list[int]]] = {}
     labels: dict[tuple[Any, ...], list[str]] = {}
@@ -149,11 +146,9 @@ def outcome_summary(rows: Iterable[Mapping[str, Any]]) -> str:
     ran = [row for row in rows if row.get("end_reason") != UNREACHABLE]
     if not ran:
         raise ValueError("no result rows that ran to summarize")
-    present = {str(row["controller"]) for row in ran}
-    order = [name for name in controller_names() if name in present]
-    order += sorted(present - set(order))
+    rank = {name: i for i, name in enumerate(_controller_order(ran))}
     groups: dict[tuple[str, Any], list[Mapping[str, Any]]] = {}
-    for row in sorted(ran, key=lambda r: _key(r.get("vision_noise_std"))):
+    for row in ran:
         groups.setdefault((str(row["controller"]), row.get("vision_noise_std")), []).append(row)
     header = ["controller", "noise (m)", "success (95 % interval)"]
     header += [reason.value for reason in _FAILURES]
@@ -161,22 +156,28 @@ def outcome_summary(rows: Iterable[Mapping[str, Any]]) -> str:
         "| " + " | ".join(header) + " |",
         "|---|---|" + "--:|" * (len(header) - 2),
     ]
-    for controller in order:
-        for (name, noise), group in groups.items():
-            if name != controller:
-                continue
-            successes = sum(bool(row["success"]) for row in group)
-            low, high = wilson_interval(successes, len(group))
-            cells = [
-                controller,
-                _text(noise),
-                f"{_rate((successes, len(group)))}, {100 * low:.0f}-{100 * high:.0f}%",
-            ]
-            cells += [
-                str(sum(row.get("end_reason") == r.value for row in group)) for r in _FAILURES
-            ]
-            lines.append("| " + " | ".join(cells) + " |")
+    for (controller, noise), group in sorted(
+        groups.items(), key=lambda item: (rank[item[0][0]], _key(item[0][1]))
+    ):
+        successes = sum(bool(row["success"]) for row in group)
+        low, high = wilson_interval(successes, len(group))
+        ends = [row.get("end_reason") for row in group]
+        cells = [
+            controller,
+            _text(noise),
+            f"{_rate((successes, len(group)))}, {100 * low:.0f}-{100 * high:.0f}%",
+            *(str(ends.count(reason.value)) for reason in _FAILURES),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _controller_order(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The controllers of ``rows``: the registered ones in registration order, then any
+    others by name."""
+    present = {str(row["controller"]) for row in rows}
+    known = [name for name in controller_names() if name in present]
+    return known + sorted(present - set(known))
 
 
 def _splits(rows: Sequence[Mapping[str, Any]], by: Sequence[str], column: str) -> bool:
