@@ -99,6 +99,14 @@ class ExpertConfig:
             ``ALIGN`` lowers them. 0 switches it off (the measurements:
             docs/notes/full_expert.md).
         landing_wall_time: Duration (s) of the fingers' rise to ``landing_wall``.
+        roll_cup: Bend (rad) of the four fingers' middle joints J2 on a leg of the roll
+            toward the fingertips whose target lies before them
+            (:meth:`controllers.expert_policy.ExpertPolicy.cup_bend`): the curled fingers stop
+            an object that rolls on past the target. 0 switches it off
+            (docs/notes/grasp_roll_after_drop.md).
+        roll_cup_hold: The cup lowers once the object, having rolled, has been seen still
+            this long (s) ...
+        roll_cup_lower_time: ... over this long (s).
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.
         settle_speed: The dropped object is settled on the palm below this estimated speed
@@ -162,6 +170,9 @@ class ExpertConfig:
     align_time: float = 0.3
     landing_wall: float = 0.5
     landing_wall_time: float = 0.05
+    roll_cup: float = 1.2
+    roll_cup_hold: float = 0.2
+    roll_cup_lower_time: float = 0.3
     approach_height: float = 0.04
     lift_height: float = 0.10
     settle_speed: float = 0.01
@@ -191,6 +202,7 @@ class ExpertConfig:
             "level_time",
             "align_time",
             "landing_wall_time",
+            "roll_cup_lower_time",
             "regrasp_time",
             "transport_step",
             "transport_speed",
@@ -203,6 +215,8 @@ class ExpertConfig:
             "grasp_squeeze",
             "thumb_squeeze",
             "landing_wall",
+            "roll_cup",
+            "roll_cup_hold",
             "drop_tilt",
             "transport_ik_tolerance",
             "drop_tolerance",

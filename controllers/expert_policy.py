@@ -80,6 +80,7 @@ from controllers.expert_config import DEFAULT_EXPERT_CONFIG, ExpertConfig
 from controllers.finger_corrections import (
     PUSH_ANGLE,
     correction_finger,
+    cup_fits,
     deviation_about_y,
     over_fingers,
     overshoot_bend,
@@ -122,6 +123,8 @@ _FINGER_FLEXION = tuple(
 _THUMB = tuple(j for j in HAND_JOINTS if j.startswith("TH"))
 #: The four fingers' side joints J4 (the grasp splays the middle and ring fingers' apart).
 _SIDE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "4")
+#: The four fingers' middle joints J2: curled as a cup while the object rolls.
+_MIDDLE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "2")
 #: The four fingers' knuckle joints J3: raised as a wall while the dropped object settles.
 _KNUCKLES = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "3")
 
@@ -152,6 +155,28 @@ class ReleaseCause(str, Enum):
     REACHED = "reached"
     #: The transport's time-out; the hand slides during the release to make up the rest.
     TIMEOUT = "timeout"
+
+
+@dataclass
+class RollCup:
+    """The fingers' cup over one leg of the roll (:meth:`ExpertPolicy.cup_bend`).
+
+    A leg begins with each first cycle the palm expert logs (the roll's start and every
+    restart).
+
+    Attributes:
+        legs: The palm expert's first cycles counted so far (a new one starts a new leg).
+        up: Whether the cup stands in this leg (None: not decided yet).
+        face: The face the object was seen resting on as the leg began.
+        still: Time (s) the object has been seen still after leaving that face.
+        lowering: Time (s) since the cup began to lower (None: it has not).
+    """
+
+    legs: int = 0
+    up: bool | None = None
+    face: int = -1
+    still: float = 0.0
+    lowering: float | None = None
 
 
 @dataclass
@@ -203,6 +228,7 @@ class ExpertEpisode:
         yaw_goal: The mount yaw (rad) ``YAW`` turns to: None is pi (the table's start, the
             joining edges along world y); a regrasp's ``YAW`` sets it at its first step from
             the object's seen pose (:meth:`ExpertPolicy.yaw_along_edges`).
+        cup: The fingers' cup while rolling (:meth:`ExpertPolicy.cup_bend`).
     """
 
     phase: Phase
@@ -238,6 +264,7 @@ class ExpertEpisode:
     seen_on_table: float = 0.0
     gave_up: bool = False
     yaw_goal: float | None = None
+    cup: RollCup = field(default_factory=RollCup)
 
     def enter(self, phase: Phase, start: Mapping[str, float]) -> None:
         """Begin ``phase`` at time 0, its blends starting from the joint targets ``start``."""
@@ -745,6 +772,10 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         target["mount_tilt"] = self.palm.tilt(palm, obs)
         if not self.corrections:
             return PhaseStep(target)
+        cup = self.cup_bend(ep, obs)
+        if cup > 0.0:
+            for j in _MIDDLE_JOINTS:
+                target[j] = ep.start.get(j, 0.0) + cup
         tracker = palm.tracker
         if self._settled(ep, tracker, palm.target):
             # On the target face and still: the corrections are over. Bent or pushing fingers
@@ -785,6 +816,57 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             if ep.push is not None:
                 target[f"{ep.push}J3"] = target[f"{ep.push}J3"] + PUSH_ANGLE
         return PhaseStep(target)
+
+    def cup_bend(self, ep: ExpertEpisode, obs: FloatArray) -> float:
+        """The bend (rad) of the four fingers' middle joints J2 in this step of the roll.
+
+        At each leg's first step (the roll's start, and each restart of the palm expert) the
+        cup is raised by the config's ``roll_cup`` when the leg goes toward the fingertips and
+        the roll planned from the object's seen face and spot over the fewest faces
+        (:func:`controllers.drop_plan.shortest_roll`) leaves room for it
+        (:func:`controllers.finger_corrections.cup_fits`): the curled fingers stop an object
+        that rolls on past the target before it runs off the fingertips. Once the object,
+        having left the leg's first face, has been seen still for ``roll_cup_hold``, the cup
+        lowers over ``roll_cup_lower_time`` (an object resting against it counts as held).
+        A leg toward the wrist has none.
+        """
+        cfg = self.config
+        palm = ep.palm
+        state = palm.tracker.state
+        if state is None or cfg.roll_cup <= 0.0:
+            return 0.0
+        cup = ep.cup
+        legs = sum(1 for c in palm.log if c.event.first)
+        if legs != cup.legs:
+            cup = ep.cup = RollCup(legs=legs)
+        face = int(state.resting_face)
+        if cup.up is None:
+            cup.face = face
+            cup.up = False
+            forward = not palm.log[-1].event.backward if palm.log else palm.direction == 1
+            if forward and face != palm.target:
+                spot = self.palm.observed_spot(palm.tracker, obs)
+                try:
+                    plan = shortest_roll(self.prism, face, int(palm.target), spot)
+                except ValueError:  # a spot the plan refuses: no cup
+                    plan = None
+                if plan is not None and plan.reachable:
+                    cup.up = cup_fits(plan.direction, plan.contact_extent)
+        if not cup.up:
+            return 0.0
+        if cup.lowering is None:
+            speed = float(np.linalg.norm(state.velocity))
+            still = speed < STALL_SPEED + STALL_NOISE * palm.tracker.speed_noise
+            moved = face != cup.face or bool(palm.log and not palm.log[-1].event.first)
+            cup.still = cup.still + self.dt if still and moved else 0.0
+            if cup.still + 1e-9 >= cfg.roll_cup_hold:
+                cup.lowering = 0.0
+            return cfg.roll_cup
+        cup.lowering += self.dt
+        left = 1.0 - _smooth(cup.lowering / cfg.roll_cup_lower_time)
+        if left <= 0.0:
+            cup.up = False
+        return cfg.roll_cup * left
 
     # --- holding, transport and release ----------------------------------------------------
     def _grip(

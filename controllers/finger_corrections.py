@@ -8,6 +8,10 @@
   along x so as to turn it back (:func:`deviation_about_y`, :func:`correction_finger`), only
   while the whole object lies on the palm (:func:`over_fingers`): a finger bent under an object
   that lies over the knuckles lifts that side of it instead of pushing it.
+* The cup (not in the paper): on a roll toward the fingertips whose target lies before the
+  fingers' middle joints, the four fingers curl at their middle joints J2 (:func:`cup_fits`),
+  so that an object rolling on past the target stops against the curled fingers instead of
+  running off the fingertips.
 """
 
 from __future__ import annotations
@@ -18,11 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from palm_roll_env.constants import PALM_LENGTH
+from palm_roll_env.roll_plan import RollDirection
 
 __all__ = [
     "BEND_ANGLE",
+    "CUP_LINE",
     "PUSH_ANGLE",
     "correction_finger",
+    "cup_fits",
     "deviation_about_y",
     "over_fingers",
     "overshoot_bend",
@@ -41,6 +48,21 @@ PUSH_ANGLE = math.radians(15.0)
 KNUCKLE_X = {"FF": 0.033, "MF": 0.011, "RF": -0.011, "LF": -0.033}
 #: Hand-frame z of the knuckle line (m): the palm's fingertip-side edge.
 KNUCKLE_Z = 0.5 * PALM_LENGTH
+#: Hand-frame z (m) before which the fingers curled at their middle joints J2 leave the
+#: support free: the joints lie at 9.45 cm, and the curled middle phalanges rise from about a
+#: centimetre before them (the joint axis lies 1.1 cm below the support).
+CUP_LINE = 0.085
+
+
+def cup_fits(direction: RollDirection, contact_extent: tuple[float, float]) -> bool:
+    """Whether a leg of the roll leaves room for the cup: toward the fingertips, with the faces
+    it rests or lands on up to the target (``contact_extent``, their hand-z interval,
+    :attr:`palm_roll_env.roll_plan.RollPlan.contact_extent`) ending before :data:`CUP_LINE`.
+    The curled fingers then stand only where the planned roll does not go, and stop what
+    rolls on past the target (on the development family seeds the roll toward the fingertips
+    ran off them in 19 of 46 failures: docs/notes/grasp_roll_after_drop.md).
+    """
+    return direction is RollDirection.FORWARD and float(contact_extent[1]) < CUP_LINE
 
 
 def overshoot_bend(energy_past_apex: float, last_cycle: bool) -> float:

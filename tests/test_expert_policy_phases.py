@@ -655,3 +655,61 @@ def test_a_regrasp_keeps_the_yaw_for_an_object_that_has_hardly_turned(grasp: Any
             assert goal == pytest.approx(expected)
         else:
             assert abs(goal - yaw) > band
+
+
+# --- ROLL: the fingers' cup -----------------------------------------------------------------
+
+
+def _cube_roll(target: int, spot_z: float, config: ExpertConfig = CFG, corrections: bool = True):
+    """PalmRoll-v0 (cube, full action) from face 0 at hand z ``spot_z`` to ``target``: the
+    expert, its episode after the roll's first step, that step and the observation vector."""
+    env = gym.make(
+        "palm_roll_env:PalmRoll-v0",
+        prism="cube",
+        action_mode="full",
+        target_face=target,
+        drop_spot=(0.0, spot_z),
+    )
+    policy = ExpertPolicy(env, epsilon="impact", config=config, corrections=corrections)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    episode = _episode(policy, obs)
+    step = policy.decide(episode, obs["observation"])
+    return policy, episode, step, obs["observation"]
+
+
+MIDDLE = tuple(f"{f}J2" for f in ("FF", "MF", "RF", "LF"))
+
+
+def test_the_cup_curls_the_middle_joints_on_a_forward_roll_whose_target_lies_before_them() -> None:
+    _, episode, step, _ = _cube_roll(1, 0.0)
+    assert episode.palm.direction == 1 and episode.cup.up
+    assert all(step.targets[j] == pytest.approx(CFG.roll_cup) for j in MIDDLE)
+    for config, corrections in ((ExpertConfig(roll_cup=0.0), True), (CFG, False)):
+        _, off, quiet, _ = _cube_roll(1, 0.0, config, corrections)
+        assert all(quiet.targets[j] == pytest.approx(off.start[j]) for j in MIDDLE)
+
+
+def test_no_cup_where_the_target_lies_beyond_it_or_the_roll_goes_toward_the_wrist() -> None:
+    # One face forward from 7 cm ends beyond the middle joints; from 3 cm to face 3 the
+    # fewest faces are one toward the wrist.
+    for target, spot_z, direction in ((1, 0.07, 1), (3, 0.03, -1)):
+        _, episode, step, _ = _cube_roll(target, spot_z)
+        assert episode.palm.direction == direction and episode.cup.up is False
+        assert all(step.targets[j] == pytest.approx(episode.start[j]) for j in MIDDLE)
+
+
+def test_the_cup_lowers_once_the_rolled_object_is_still_and_not_before() -> None:
+    policy, episode, _, observation = _cube_roll(1, 0.0)
+    steps = round(CFG.roll_cup_hold / policy.dt)
+    for _ in range(steps + 2):  # still, but on the face the leg began on: the cup stands
+        step = policy.decide(episode, observation)
+    assert episode.cup.lowering is None
+    assert all(step.targets[j] == pytest.approx(CFG.roll_cup) for j in MIDDLE)
+    policy, episode, _, observation = _cube_roll(1, 0.0)
+    episode.cup.face = (episode.cup.face + 1) % 4  # as if it had rolled on and come to rest
+    for _ in range(steps):
+        policy.decide(episode, observation)
+    assert episode.cup.lowering is not None
+    step = policy.decide(episode, observation)
+    assert all(0.0 < step.targets[j] < CFG.roll_cup for j in MIDDLE)

@@ -7,11 +7,14 @@ import math
 import numpy as np
 
 from controllers.finger_corrections import (
+    CUP_LINE,
     KNUCKLE_Z,
     correction_finger,
+    cup_fits,
     over_fingers,
     overshoot_bend,
 )
+from palm_roll_env.roll_plan import RollDirection
 
 
 def _square(z_centre: float, half: float = 0.02) -> np.ndarray:
@@ -41,3 +44,9 @@ def test_the_overshoot_bend_acts_only_on_the_last_cycle_with_energy_past_the_ape
     assert overshoot_bend(0.01, True) > 0.0
     assert overshoot_bend(0.01, False) == 0.0
     assert overshoot_bend(-0.01, True) == 0.0
+
+
+def test_the_cup_fits_a_forward_leg_that_ends_before_the_middle_joints_only() -> None:
+    assert cup_fits(RollDirection.FORWARD, (-0.02, CUP_LINE - 0.001))
+    assert not cup_fits(RollDirection.FORWARD, (-0.02, CUP_LINE + 0.001))
+    assert not cup_fits(RollDirection.BACKWARD, (-0.02, 0.03))
