@@ -36,7 +36,11 @@ machine over the :class:`Phase` members, in this order:
 7. ``ROLL`` -- the palm expert's tilt each contact cycle
    (:class:`controllers.palm_policies.PalmExpert`; :class:`ShortestRollExpert` starts the
    roll in the direction over the fewest faces that fits the hand), with the finger corrections
-   (:mod:`controllers.finger_corrections`) until the object rests on the target face.
+   (:mod:`controllers.finger_corrections`) until the object rests on the target face. Among
+   them the cup (:meth:`ExpertPolicy.cup_bend`): on each leg toward the fingertips whose
+   target lies before the fingers' middle joints, the four fingers curl there, and an object
+   that rolls on past the target stops against them instead of running off the fingertips;
+   they straighten once it has come to rest.
 
 ``REGRASP`` -- when the object is seen still on the table at the end of ``LIFT`` (the grasp
    did not lift it), or back on it during ``TURN`` or ``TRANSPORT`` (it fell out), the hand
