@@ -172,7 +172,7 @@ class ExpertConfig:
     landing_wall_time: float = 0.05
     roll_cup: float = 1.2
     roll_cup_hold: float = 0.2
-    roll_cup_lower_time: float = 0.3
+    roll_cup_lower_time: float = 1.0
     approach_height: float = 0.04
     lift_height: float = 0.10
     settle_speed: float = 0.01
