@@ -101,7 +101,7 @@ from controllers.transport import (
     release_slide,
 )
 from controllers.vision_filter import CornerAverage, HeldCorners
-from palm_roll_env.constants import ARM_JOINTS, GRAVITY, HAND_JOINTS, TABLE_TOP_Z
+from palm_roll_env.constants import ARM_JOINTS, FINGERS, GRAVITY, HAND_JOINTS, TABLE_TOP_Z
 from palm_roll_env.observation import ObservationLayout
 from palm_roll_env.roll_plan import RollDirection
 from palm_roll_env.vision import PoseEstimator
@@ -119,18 +119,23 @@ FloatArray = NDArray[np.float64]
 Joints = dict[str, float]
 
 _ARM = {j: i for i, j in enumerate(ARM_JOINTS)}
+
+
+def _four_fingers(numbers: str) -> tuple[str, ...]:
+    """The first, middle, ring and little fingers' joints J<n>, n in ``numbers``."""
+    return tuple(j for j in HAND_JOINTS if j[:2] in FINGERS[:4] and j[-1] in numbers)
+
+
 #: The four fingers' flexion joints J1-J3, straightened at the release.
-_FINGER_FLEXION = tuple(
-    j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] in "123"
-)
+_FINGER_FLEXION = _four_fingers("123")
 #: The thumb's joints: laid flat in the palm plane (as PalmRoll-v0 starts) once the object rests.
 _THUMB = tuple(j for j in HAND_JOINTS if j.startswith("TH"))
 #: The four fingers' side joints J4 (the grasp splays the middle and ring fingers' apart).
-_SIDE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "4")
+_SIDE_JOINTS = _four_fingers("4")
 #: The four fingers' middle joints J2: curled as a cup while the object rolls.
-_MIDDLE_JOINTS = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "2")
+_MIDDLE_JOINTS = _four_fingers("2")
 #: The four fingers' knuckle joints J3: raised as a wall while the dropped object settles.
-_KNUCKLES = tuple(j for j in HAND_JOINTS if j[:2] in ("FF", "MF", "RF", "LF") and j[-1] == "3")
+_KNUCKLES = _four_fingers("3")
 
 
 class Phase(str, Enum):
