@@ -701,7 +701,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
 
     # --- randomisation ---------------------------------------------------------------------
     def _snapshot_object_model(self) -> dict[str, NDArray[np.float64]]:
-        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_geoms
+        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_friction_geoms
         return {
             "body_mass": m.body_mass[body].copy(),
             "body_inertia": m.body_inertia[body].copy(),
@@ -723,7 +723,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
                 for b, d in zip(self._base_prism.com_offset, variation.com_offset, strict=True)
             )
         self._prism = self._base_prism.with_changes(**changes) if changes else self._base_prism
-        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_geoms
+        m, body, geoms = self.sim.model, self.sim.object_body, self.sim.object_friction_geoms
         moments, quat = self._prism.principal_inertia()
         m.body_mass[body] = self._prism.mass
         m.body_inertia[body] = moments
@@ -1324,7 +1324,7 @@ class RollEnv(gym.Env[dict[str, NDArray[np.float64]], NDArray[np.float32]], EzPi
         if episode is None:
             return
         sim = self.sim
-        m, body, geoms = sim.model, sim.object_body, sim.object_geoms
+        m, body, geoms = sim.model, sim.object_body, sim.object_friction_geoms
         for key, value in episode["object_model"].items():
             if key == "geom_friction":
                 m.geom_friction[geoms] = value

@@ -13,6 +13,14 @@ mount, the table, lights and cameras) and adds the object described by a
 * its geoms have contact ``priority`` 1, so the object's friction coefficient and contact
   softness are the ones used in every contact with the hand and the table (MuJoCo otherwise
   takes the larger friction of the two);
+* its contacts have sliding and torsional friction (``condim`` 4): fingertips are soft pads
+  whose contact patch resists a spin about the contact normal, and without it a pinch on two
+  points lets the held object swing freely about the line through them (MuJoCo's default
+  condim 3 has sliding friction only). The palm's box keeps condim 3 for its contacts with
+  the object (its ``priority`` 2 with the object's friction and softness, which the
+  environments keep equal to the object's): the paper's roll on the palm has no torsional
+  friction, and a 0.1 kg cube at mu 1.0, exactly at the friction bound of its 45 deg tip, rolls
+  two faces in 13 of 20 seeds with it against 18 without;
 * its contacts are stiffer than MuJoCo's default (``solref`` time constant 5 ms instead of
   20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of
   2.2 mm, and rests on a face 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid
@@ -32,7 +40,7 @@ import mujoco
 import numpy as np
 
 from palm_roll_env.assets import SCENE_XML, asset_path
-from palm_roll_env.constants import OBJECT_BODY, OBJECT_JOINT
+from palm_roll_env.constants import OBJECT_BODY, OBJECT_JOINT, PALM_GEOM
 from palm_roll_env.prism import PrismSpec
 
 __all__ = ["ShapeVariation", "build_model", "build_spec"]
@@ -40,6 +48,11 @@ __all__ = ["ShapeVariation", "build_model", "build_spec"]
 #: The object's friction vector is (sliding, torsional, rolling); these are the last two.
 _TORSIONAL_FRICTION = 0.005
 _ROLLING_FRICTION = 0.0001
+#: The object's contact dimensionality: sliding and torsional friction (the rolling
+#: coefficient stays inactive; condim 6 would add it).
+_OBJECT_CONDIM = 4
+#: The palm box's: sliding friction only (module docstring).
+_PALM_CONDIM = 3
 #: Contact time constant (s) and damping ratio of the object's contacts.
 _OBJECT_SOLREF = (0.005, 1.0)
 #: Largest accepted bump height for rough faces (m).
@@ -129,6 +142,7 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
             meshname=mesh.name,
             friction=friction,
             priority=1,
+            condim=_OBJECT_CONDIM,
             solref=list(_OBJECT_SOLREF),
             density=0.0,
             rgba=[0.85, 0.45, 0.15, 1.0],
@@ -136,8 +150,19 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
         geom.group = 0
     if variation.rough_faces > 0.0:
         _add_bumps(body, prism, variation, friction)
+    _palm_takes_object_contacts(spec, friction)
     _add_orientation_marker(body, prism)
     return spec
+
+
+def _palm_takes_object_contacts(spec: mujoco.MjSpec, friction: list[float]) -> None:
+    """Give the palm's box the object's friction and softness and a higher ``priority``, so
+    that its contacts with the object (and only those of the hand) keep condim 3."""
+    palm = spec.geom(PALM_GEOM)
+    palm.priority = 2
+    palm.condim = _PALM_CONDIM
+    palm.friction = list(friction)
+    palm.solref = list(_OBJECT_SOLREF)
 
 
 def _add_orientation_marker(body: mujoco.MjsBody, prism: PrismSpec) -> None:
@@ -184,6 +209,7 @@ def _add_bumps(
                 pos=[x, float(centre_yz[0]), float(centre_yz[1])],
                 friction=friction,
                 priority=1,
+                condim=_OBJECT_CONDIM,
                 solref=list(_OBJECT_SOLREF),
                 density=0.0,
                 rgba=[0.6, 0.3, 0.1, 1.0],

@@ -138,6 +138,9 @@ class HandSim:
         self.object_qpos = int(m.jnt_qposadr[object_joint])
         self.object_qvel = int(m.jnt_dofadr[object_joint])
         self.object_geoms = np.flatnonzero(m.geom_bodyid == self.object_body)
+        #: The geoms whose sliding friction is the object's: its own and the palm's box, which
+        #: takes the object's contacts with the palm (palm_roll_env.scene).
+        self.object_friction_geoms = np.append(self.object_geoms, self.palm_geom)
         self._is_object_geom = np.zeros(m.ngeom, dtype=bool)
         self._is_object_geom[self.object_geoms] = True
         # Geoms welded to the world (the floor, the table's body) are the environment.

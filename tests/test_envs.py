@@ -318,7 +318,7 @@ def test_randomisation_draws_a_new_simulated_object_at_each_seed(
         model = env.sim.model
         assert model.body_mass[env.sim.object_body] == pytest.approx(prism.mass, abs=0.0)
         np.testing.assert_allclose(model.body_ipos[env.sim.object_body], prism.com, atol=1e-15)
-        assert np.all(model.geom_friction[env.sim.object_geoms, 0] == prism.friction)
+        assert np.all(model.geom_friction[env.sim.object_friction_geoms, 0] == prism.friction)
         # The drawn centre of mass is the one simulated (MuJoCo's xipos), not just stored.
         pos, rot = env.sim.object_pose()
         np.testing.assert_allclose(env.sim.data.xipos[env.sim.object_body], pos + rot @ prism.com)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from palm_roll_env.catalogue import get_prism
-from palm_roll_env.constants import OBJECT_BODY
+from palm_roll_env.constants import OBJECT_BODY, PALM_GEOM
 from palm_roll_env.scene import ShapeVariation, build_model
 
 
@@ -28,6 +28,23 @@ def test_the_object_carries_the_mass_properties_of_its_spec() -> None:
     np.testing.assert_allclose(model.body_ipos[body], prism.com, atol=1e-12)
     moments, _ = prism.principal_inertia()
     np.testing.assert_allclose(np.sort(model.body_inertia[body]), np.sort(moments), rtol=1e-9)
+
+
+def test_the_object_has_torsional_friction_but_its_contacts_with_the_palm_do_not() -> None:
+    # The priority-1 object's condim (4: sliding and torsional) governs its contacts with the
+    # fingers; the priority-2 palm box, with the object's friction and softness, keeps the
+    # palm's contacts at condim 3 (sliding only: the paper's roll on the palm).
+    prism = get_prism("star")
+    model = build_model(prism, ShapeVariation(rough_faces=0.001))
+    pieces = _object_geoms(model, mujoco.mjtGeom.mjGEOM_MESH)
+    bumps = _object_geoms(model, mujoco.mjtGeom.mjGEOM_SPHERE)
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, PALM_GEOM)
+    for g in pieces + bumps:
+        assert (int(model.geom_condim[g]), int(model.geom_priority[g])) == (4, 1)
+    assert (int(model.geom_condim[palm]), int(model.geom_priority[palm])) == (3, 2)
+    np.testing.assert_array_equal(model.geom_friction[palm], model.geom_friction[pieces[0]])
+    np.testing.assert_array_equal(model.geom_solref[palm], model.geom_solref[pieces[0]])
+    assert model.geom_friction[palm][0] == prism.friction
 
 
 def test_a_non_convex_prism_is_built_from_one_mesh_per_convex_piece() -> None:
