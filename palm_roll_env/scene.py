@@ -19,9 +19,8 @@ mount, the table, lights and cameras) and adds the object described by a
   condim 3 has sliding friction only). The palm's box keeps condim 3 for its contacts with
   the object (its ``priority`` 2 with the object's friction and softness, which the
   environments keep equal to the object's): the paper's roll on the palm has no torsional
-  friction, and with condim 4 on the palm too a 0.1 kg cube at mu 1.0, exactly at the
-  friction bound of its 45 deg tip, rolled two faces in 13 of 20 seeds (17 so, 18 with condim
-  3 everywhere; docs/notes/full_expert.md);
+  friction, and giving the palm's contacts one cost the palm grid's cell at the friction bound
+  (docs/notes/full_expert.md);
 * its contacts are stiffer than MuJoCo's default (``solref`` time constant 5 ms instead of
   20 ms): a 40 mm cube dropped 5 mm onto the palm then sinks in by about 0.5 mm instead of
   2.2 mm, and rests on a face 0.01 mm deep instead of 0.16 mm (1 kg), closer to the rigid
@@ -158,7 +157,8 @@ def build_spec(prism: PrismSpec, variation: ShapeVariation | None = None) -> muj
 
 def _palm_takes_object_contacts(spec: mujoco.MjSpec, friction: list[float]) -> None:
     """Give the palm's box the object's friction and softness and a higher ``priority``, so
-    that its contacts with the object (and only those of the hand) keep condim 3."""
+    that the object's contacts with the palm keep condim 3 while those with the rest of the
+    hand take the object's condim 4."""
     palm = spec.geom(PALM_GEOM)
     palm.priority = 2
     palm.condim = _PALM_CONDIM
