@@ -91,7 +91,7 @@ from controllers.finger_corrections import (
 )
 from controllers.grasp import GraspPlan, NoGraspError, grasp_pairs, holding_torques, plan_grasp
 from controllers.hand_kinematics import FINGER_JOINTS, HandKinematics
-from controllers.palm_policies import STALL_NOISE, STALL_SPEED, PalmExpert, TiltEpisode
+from controllers.palm_policies import PalmExpert, TiltEpisode, seems_still
 from controllers.palm_tilt import energy_after_cycle
 from controllers.transport import (
     TransportPath,
@@ -845,7 +845,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         if state is None or cfg.roll_cup <= 0.0:
             return 0.0
         cup = ep.cup
-        legs = sum(1 for c in palm.log if c.event.first)
+        # Every first cycle is logged: the roll's start, then one per restart.
+        legs = 1 + palm.restarts if palm.log else 0
         if legs != cup.legs:
             cup = ep.cup = RollCup(legs=legs)
         face = int(state.resting_face)
@@ -864,10 +865,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         if not cup.up:
             return 0.0
         if cup.lowering is None:
-            speed = float(np.linalg.norm(state.velocity))
-            still = speed < STALL_SPEED + STALL_NOISE * palm.tracker.speed_noise
             moved = face != cup.face or bool(palm.log and not palm.log[-1].event.first)
-            cup.still = cup.still + self.dt if still and moved else 0.0
+            cup.still = cup.still + self.dt if seems_still(palm.tracker) and moved else 0.0
             if cup.still + 1e-9 >= cfg.roll_cup_hold:
                 cup.lowering = 0.0
             return cfg.roll_cup
@@ -1056,8 +1055,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
     def _settled(self, ep: ExpertEpisode, tracker: Any, target: int) -> bool:
         """Whether the object has rested on the target face for ``settled_time`` (vision only).
 
-        Rest is judged as the palm expert judges a stall: estimated speed below STALL_SPEED
-        raised by the vision noise's own speed. Once settled it stays so until the palm
+        Rest is judged as the palm expert judges a stall
+        (:func:`controllers.palm_policies.seems_still`). Once settled it stays so until the palm
         expert logs another cycle (straightening the fingers may jostle the object a little).
         """
         cycles = len(ep.palm.log)
@@ -1067,8 +1066,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         if state is None or tracker.base_face != target or state.resting_face != target:
             ep.still = 0.0
             return False
-        speed = float(np.linalg.norm(state.velocity))
-        if speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise:
+        if seems_still(tracker):
             ep.still += self.palm.dt
         else:
             ep.still = 0.0

@@ -59,8 +59,7 @@ def cup_fits(direction: RollDirection, contact_extent: tuple[float, float]) -> b
     it rests or lands on up to the target (``contact_extent``, their hand-z interval,
     :attr:`palm_roll_env.roll_plan.RollPlan.contact_extent`) ending before :data:`CUP_LINE`.
     The curled fingers then stand only where the planned roll does not go, and stop what
-    rolls on past the target (on the development family seeds the roll toward the fingertips
-    ran off them in 22 of 46 failures without noise: docs/notes/grasp_roll_after_drop.md).
+    rolls on past the target (why: docs/notes/grasp_roll_after_drop.md).
     """
     return direction is RollDirection.FORWARD and float(contact_extent[1]) < CUP_LINE
 

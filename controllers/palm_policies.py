@@ -49,6 +49,7 @@ __all__ = [
     "TiltEpisode",
     "TiltPolicy",
     "goal_face",
+    "seems_still",
 ]
 
 #: The object counts as stopped (for restarting a roll that fell short) below this estimated
@@ -88,6 +89,18 @@ REST_MARGIN = 0.4
 #: face would tip the object back over its other end.
 MAX_BRAKE = 0.35
 BRAKE_MARGIN = 0.1
+
+
+def seems_still(tracker: CycleTracker) -> bool:
+    """Whether the tracker's last estimate shows the object at rest: its speed below
+    :data:`STALL_SPEED` raised by :data:`STALL_NOISE` times the vision noise's own speed
+    (``tracker.speed_noise``). False before the first observation."""
+    state = tracker.state
+    if state is None:
+        return False
+    v0, v1, v2 = state.velocity.tolist()
+    speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
+    return speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
 
 
 def goal_face(orientations: NDArray[np.float64], desired_goal: NDArray[np.float64]) -> int:
@@ -306,10 +319,7 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
             if not under_way.first and state.resting_face == under_way.landing_face:
                 episode.landing_tilt = state.palm_tilt
         if event is None and not done:
-            v0, v1, v2 = state.velocity.tolist()
-            speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
-            still = speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
-            episode.stalled = episode.stalled + self.dt if still else 0.0
+            episode.stalled = episode.stalled + self.dt if seems_still(tracker) else 0.0
             if episode.stalled >= STALL_TIME and state.resting_face != target:
                 episode.stalled = 0.0
                 episode.restarts += 1
