@@ -231,6 +231,8 @@ class ExpertEpisode:
         home: The joint targets at the episode's start (the open, palm-down hand), to which
             ``REGRASP`` opens the hand.
         regrasps: How many times the episode has regrasped.
+        failed_pairs: The (finger, thumb) faces of the grasps that did not hold; a regrasp
+            takes another pair while one fits (:func:`controllers.grasp.choose_grasp_faces`).
         seen_on_table: Time (s) the object has been seen on the table in a row, in ``TURN``
             and ``TRANSPORT``.
         gave_up: A regrasp found no grasp: the hand stays where it is.
@@ -270,6 +272,7 @@ class ExpertEpisode:
     clock: float = 0.0
     home: Joints = field(default_factory=dict)
     regrasps: int = 0
+    failed_pairs: list[tuple[int, int]] = field(default_factory=list)
     seen_on_table: float = 0.0
     gave_up: bool = False
     yaw_goal: float | None = None
@@ -283,7 +286,10 @@ class ExpertEpisode:
 
     def forget_grasp(self, held_gain: float) -> None:
         """Drop what the last grasp knew (its plan, the filters, the transport) for a new
-        one; the regrasp count goes up by one."""
+        one, keeping its pair of faces among those that did not hold; the regrasp count goes
+        up by one."""
+        if self.plan is not None:
+            self.failed_pairs.append(self.plan.faces)
         self.table = CornerAverage()
         self.held = HeldCorners(held_gain)
         self.plan = None
@@ -550,6 +556,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
                 thumb_squeeze=cfg.thumb_squeeze,
                 depth=cfg.grasp_depth,
                 span=cfg.grasp_span,
+                avoid=ep.failed_pairs,
             )
         except NoGraspError:
             if ep.regrasps == 0:

@@ -24,6 +24,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 from enum import Enum
 
@@ -271,6 +272,7 @@ def choose_grasp_faces(
     axis: FloatArray,
     span: tuple[float, float] = GRASP_SPAN,
     tolerance: float = OPPOSING_TOLERANCE,
+    avoid: Collection[tuple[int, int]] = (),
 ) -> tuple[int, int]:
     """The opposing faces the grasp uses on an object of orientation ``rot`` (world).
 
@@ -280,6 +282,9 @@ def choose_grasp_faces(
     on a tie). When the two faces of that choice face each other over less than
     :data:`MIN_OVERLAP` of the shorter one, the accepted pair that faces most instead, if it
     faces more.
+
+    The pairs in ``avoid`` (either way round: a regrasp's grasps that did not hold) are
+    left out while another pair is accepted.
 
     Returns (finger face, thumb face): the middle and ring fingers go on the first.
 
@@ -291,6 +296,9 @@ def choose_grasp_faces(
     usable = [p for p in pairs if p.rejection is None]
     if not usable:
         raise NoGraspError(prism, pairs, span)
+    avoided = {frozenset(pair) for pair in avoid}
+    untried = [p for p in usable if frozenset((p.finger, p.thumb)) not in avoided]
+    usable = untried or usable
     normals = np.array([rot @ np.array([0.0, f.normal[0], f.normal[1]]) for f in prism.faces])
     along = normals @ axis
     extreme = (int(np.argmax(along)), int(np.argmin(along)))
@@ -427,6 +435,7 @@ def plan_grasp(
     posture: dict[str, float] | None = None,
     depth: float = 0.0,
     span: tuple[float, float] = GRASP_SPAN,
+    avoid: Collection[tuple[int, int]] = (),
 ) -> GraspPlan:
     """Contact points on two opposing faces (:func:`choose_grasp_faces`) and the hand pose
     reaching them.
@@ -443,6 +452,7 @@ def plan_grasp(
         depth: How far (m) beyond the contacts, away from the palm along its normal, the
             fingertips are aimed.
         span: The thumb-finger span (m), see :data:`GRASP_SPAN`.
+        avoid: Pairs of faces not to take while another fits (:func:`choose_grasp_faces`).
 
     Raises:
         NoGraspError: No pair of opposing faces fits the hand (:func:`choose_grasp_faces`).
@@ -451,7 +461,7 @@ def plan_grasp(
     kin.set_joints(np.zeros(24), arm)
     _, palm_rot = kin.palm_pose()
     toward_tips = palm_rot[:, 2]
-    finger_face, thumb_face = choose_grasp_faces(prism, rot, toward_tips, span)
+    finger_face, thumb_face = choose_grasp_faces(prism, rot, toward_tips, span, avoid=avoid)
     edge = rot[:, 0]  # the joining edges: kept along the hand x-axis
     points: dict[str, FloatArray] = {}
     contacts: dict[str, FloatArray] = {}

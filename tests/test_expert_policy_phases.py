@@ -581,6 +581,29 @@ def test_the_regrasp_opens_rises_turns_palm_down_and_starts_over_at_yaw(grasp: A
     assert episode.table.count == 0
 
 
+@pytest.mark.parametrize("prism", ["family:317382:12", "cube"])
+def test_the_regrasp_takes_another_pair_of_faces_than_the_grasp_that_did_not_hold(
+    prism: str,
+) -> None:
+    # family:317382:12 has four pairs across the hand and fell out of its first (docs/notes/
+    # full_expert.md); the cube has one, which the regrasp takes again.
+    env = gym.make("palm_roll_env:GraspRoll-v0", prism=prism)
+    try:
+        policy = ExpertPolicy(env, epsilon="impact")
+        obs, _ = env.reset(seed=0)
+        episode = _planned(policy, obs, Phase.YAW, clock=3.0)
+        assert episode.plan is not None
+        failed = episode.plan.faces
+        episode.forget_grasp(CFG.held_gain)
+        assert episode.failed_pairs == [failed]
+        episode.t = CFG.yaw_time
+        assert policy.decide(episode, obs["observation"]).next_phase is Phase.APPROACH
+        assert episode.plan is not None
+        assert (set(episode.plan.faces) != set(failed)) == (prism != "cube")
+    finally:
+        env.close()
+
+
 def test_a_regrasp_gives_up_on_an_object_fallen_onto_an_end_face(grasp: Any) -> None:
     _, policy, obs = grasp
     episode = _planned(policy, obs, Phase.YAW, clock=3.0)

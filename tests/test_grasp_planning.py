@@ -48,9 +48,12 @@ L_SHAPE = PrismSpec(
 )
 
 
-def _plan_on_table(prism: PrismSpec | str) -> tuple[Any, PrismSpec, np.ndarray, np.ndarray]:
+def _plan_on_table(
+    prism: PrismSpec | str, avoid: tuple[tuple[int, int], ...] = ()
+) -> tuple[Any, PrismSpec, np.ndarray, np.ndarray]:
     """The grasp planned for ``prism`` resting on face 0 on the table, palm-down hand above,
-    turned as the expert's yaw turns it; with the object's true pose."""
+    turned as the expert's yaw turns it (avoiding the pairs ``avoid``); with the object's
+    true pose."""
     env = gym.make("palm_roll_env:GraspRoll-v0", prism=prism)
     obs, _ = env.reset(seed=0)
     base = env.unwrapped
@@ -59,7 +62,7 @@ def _plan_on_table(prism: PrismSpec | str) -> tuple[Any, PrismSpec, np.ndarray, 
     arm[ARM_JOINTS.index("mount_yaw")] = math.pi
     spec = base.prior.prism
     kin = HandKinematics()
-    plan = plan_grasp(kin, spec, pos, rot, arm, depth=0.025)
+    plan = plan_grasp(kin, spec, pos, rot, arm, depth=0.025, avoid=avoid)
     kin.set_joints(np.zeros(24), arm)
     _, palm_rot = kin.palm_pose()
     env.close()
@@ -182,3 +185,15 @@ def test_a_grasp_on_faces_that_barely_face_each_other_gives_way_to_one_that_face
 def test_every_catalogue_pair_faces_fully_so_the_overlap_rule_leaves_their_grasps() -> None:
     for name in prism_names():
         assert all(p.overlap == pytest.approx(1.0) for p in grasp_pairs(get_prism(name))), name
+
+
+def test_a_regrasp_avoids_the_pairs_that_did_not_hold_while_another_fits() -> None:
+    first, spec, _, _ = _plan_on_table(HEXAGON)
+    second, _, _, _ = _plan_on_table(HEXAGON, avoid=(first.faces[::-1],))  # either way round
+    assert set(second.faces) != set(first.faces)
+    pair = next(p for p in grasp_pairs(spec) if {p.finger, p.thumb} == set(second.faces))
+    assert pair.rejection is None
+    # With every pair that fits avoided, the grasp takes its first choice again.
+    fits = tuple((p.finger, p.thumb) for p in grasp_pairs(spec) if p.rejection is None)
+    again, _, _, _ = _plan_on_table(HEXAGON, avoid=fits)
+    assert again.faces == first.faces
