@@ -68,6 +68,7 @@ action (or, in tilt mode, the tilt action).
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -218,10 +219,10 @@ class ExpertEpisode:
         released_by: Why the transport released the object (None before).
         slide: Hand-frame slide (m) of the hand during the release.
         keep_tilt: Whether the palm keeps its drop tilt through the landing.
-        rest: Time (s) the dropped object has been seen still in ``SETTLE``.
         wall: Whether the fingers rise as a wall in ``SETTLE`` (decided at its first step:
             the object seen wholly before the knuckle line); None before.
-        last_com: Estimated object position at the previous ``SETTLE`` step.
+        settle_seen: The estimated object positions of the last ``settle_time`` of
+            ``SETTLE`` (:meth:`ExpertPolicy.at_rest`).
         bend: Overshoot bend (rad) of the four fingers' J3 while rolling.
         push: The finger pushing against a deviation while rolling (None: none).
         still: Time (s) the object has rested on the target face while rolling.
@@ -262,9 +263,8 @@ class ExpertEpisode:
     released_by: ReleaseCause | None = None
     slide: FloatArray = field(default_factory=lambda: np.zeros(3))
     keep_tilt: bool = True
-    rest: float = 0.0
     wall: bool | None = None
-    last_com: FloatArray | None = None
+    settle_seen: deque[FloatArray] = field(default_factory=deque)
     bend: float = 0.0
     push: str | None = None
     still: float = 0.0
@@ -739,8 +739,8 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         return seen and self.can_regrasp(ep)
 
     def _settle(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
-        """Level the palm (if it kept its tilt through the landing) until the object has been
-        still for ``settle_time`` (or ``settle_timeout``); then the fingers align.
+        """Level the palm (if it kept its tilt through the landing) until the object has come
+        to rest (:meth:`at_rest`, or ``settle_timeout``); then the fingers align.
 
         When the object is seen wholly before the knuckle line at the first step, as it
         lands (:func:`controllers.finger_corrections.over_fingers` of the vision estimate),
@@ -760,12 +760,34 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             for j in _KNUCKLES:
                 target[j] = ep.start[j] + rise
         pos, _ = self._object_pose(obs)
-        last, ep.last_com = ep.last_com, pos
-        speed = 0.0 if last is None else float(np.linalg.norm(pos - last)) / self.dt
-        ep.rest = ep.rest + self.dt if speed < cfg.settle_speed else 0.0
-        if ep.rest < cfg.settle_time and ep.t <= cfg.settle_timeout:
+        ep.settle_seen.append(pos)
+        if not self.at_rest(ep.settle_seen) and ep.t <= cfg.settle_timeout:
             return PhaseStep(target)
         return PhaseStep(target, Phase.ALIGN)
+
+    def at_rest(self, seen: deque[FloatArray]) -> bool:
+        """Whether the dropped object has come to rest on the palm, from ``seen``, its
+        estimated positions one per step (the oldest are dropped beyond ``settle_time``).
+
+        Over the config's ``settle_time`` the mean of the window's later half has moved from
+        the mean of its earlier half by less than ``settle_speed`` times the time between
+        them, give or take twice that shift's standard error from the readings' scatter
+        about the two means. One reading's speed is the vision noise's over a step (at 5 mm
+        about 0.7 m/s, which ran every noisy settle to its time-out); the shift of the means
+        without its allowance is as often above the settle speed as below it.
+        """
+        n = max(4, round(self.config.settle_time / self.dt))
+        while len(seen) > n:
+            seen.popleft()
+        if len(seen) < n:
+            return False
+        window = np.array(seen)
+        half = n // 2
+        early, late = window[:half], window[n - half :]
+        shift = float(np.linalg.norm(late.mean(axis=0) - early.mean(axis=0)))
+        scatter = np.concatenate([early - early.mean(axis=0), late - late.mean(axis=0)])
+        error = math.sqrt(float(np.sum(scatter.var(axis=0, ddof=2))) * 2.0 / half)
+        return shift < self.config.settle_speed * (n - half) * self.dt + 2.0 * error
 
     def _align(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Bring the side joints J4 of the fingers back to straight, lower the knuckle joints

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections import deque
 from typing import Any
 
 import gymnasium as gym
@@ -235,23 +236,39 @@ def test_settle_levels_the_palm_and_hands_over_to_the_alignment_once_the_object_
     episode.enter(Phase.SETTLE, {**episode.start, "mount_tilt": -0.1})
     old_palm = episode.palm
     episode.t = 0.5 * CFG.level_time
-    first = policy.decide(episode, obs["observation"])  # no earlier position: counted still
-    assert first.next_phase is None and -0.1 < first.targets["mount_tilt"] < 0.0
-    assert episode.rest == pytest.approx(policy.dt)
-    assert episode.last_com is not None
-    episode.last_com = episode.last_com + np.array([0.0, 0.0, 0.01])  # moved 1 cm in a step
-    moving = policy.decide(episode, obs["observation"])
-    assert moving.next_phase is None and episode.rest == 0.0
-    episode.rest = CFG.settle_time
+    window = round(CFG.settle_time / policy.dt)
+    for _ in range(window - 1):  # seen still, but not yet for a whole window
+        step = policy.decide(episode, obs["observation"])
+        assert step.next_phase is None and -0.1 < step.targets["mount_tilt"] < 0.0
     still = policy.decide(episode, obs["observation"])
     assert still.next_phase is Phase.ALIGN and episode.palm is old_palm
+    assert len(episode.settle_seen) == window
+
+
+def test_the_object_is_at_rest_by_its_mean_speed_over_the_window_not_one_readings(
+    palm: Any,
+) -> None:
+    _, policy, _ = palm
+    window = round(CFG.settle_time / policy.dt)
+    rng = np.random.default_rng(0)
+    # Readings scattered by 2 mm about a still position: each step's speed is ~0.3 m/s.
+    noisy = deque(rng.normal(0.0, 0.002, size=(window, 3)))
+    assert np.median(np.linalg.norm(np.diff(np.array(noisy), axis=0), axis=1)) / policy.dt > 0.2
+    assert policy.at_rest(noisy)
+    # Moving at twice the settle speed, without noise: not at rest.
+    t = policy.dt * np.arange(window)[:, None]
+    moving = deque(np.array([2.0 * CFG.settle_speed, 0.0, 0.0]) * t)
+    assert not policy.at_rest(moving)
+    # Older readings than the window are dropped.
+    long = deque([np.full(3, 1.0)] * window + [np.zeros(3)] * window)
+    assert policy.at_rest(long) and len(long) == window
 
 
 def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
     _, policy, obs = palm
     episode = _episode(policy, obs)
     episode.enter(Phase.SETTLE, episode.start)
-    episode.last_com = np.full(3, 10.0)  # far away: the object is seen moving
+    episode.settle_seen.extend(np.full(3, 10.0) * k for k in range(5))  # seen moving
     episode.t = CFG.settle_timeout + policy.dt
     assert policy.decide(episode, obs["observation"]).next_phase is Phase.ALIGN
 
