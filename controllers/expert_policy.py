@@ -221,8 +221,8 @@ class ExpertEpisode:
         keep_tilt: Whether the palm keeps its drop tilt through the landing.
         wall: Whether the fingers rise as a wall in ``SETTLE`` (decided at its first step:
             the object seen wholly before the knuckle line); None before.
-        settle_seen: The estimated object positions of the last ``settle_time`` of
-            ``SETTLE`` (:meth:`ExpertPolicy.at_rest`).
+        settle_seen: The estimated object positions of the last
+            :attr:`ExpertPolicy.settle_window` steps of ``SETTLE`` (:meth:`ExpertPolicy.at_rest`).
         bend: Overshoot bend (rad) of the four fingers' J3 while rolling.
         push: The finger pushing against a deviation while rolling (None: none).
         still: Time (s) the object has rested on the target face while rolling.
@@ -761,27 +761,33 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
                 target[j] = ep.start[j] + rise
         pos, _ = self._object_pose(obs)
         ep.settle_seen.append(pos)
+        while len(ep.settle_seen) > self.settle_window:
+            ep.settle_seen.popleft()
         if not self.at_rest(ep.settle_seen) and ep.t <= cfg.settle_timeout:
             return PhaseStep(target)
         return PhaseStep(target, Phase.ALIGN)
 
-    def at_rest(self, seen: deque[FloatArray]) -> bool:
-        """Whether the dropped object has come to rest on the palm, from ``seen``, its
-        estimated positions one per step (the oldest are dropped beyond ``settle_time``).
+    @property
+    def settle_window(self) -> int:
+        """Steps of the settle's rest test (:meth:`at_rest`): the config's ``settle_time``,
+        at least 4."""
+        return max(4, round(self.config.settle_time / self.dt))
 
-        Over the config's ``settle_time`` the mean of the window's later half has moved from
-        the mean of its earlier half by less than ``settle_speed`` times the time between
-        them, give or take twice that shift's standard error from the readings' scatter
-        about the two means. One reading's speed is the vision noise's over a step (at 5 mm
-        about 0.7 m/s, which ran every noisy settle to its time-out); the shift of the means
-        without its allowance is as often above the settle speed as below it.
+    def at_rest(self, seen: Sequence[FloatArray]) -> bool:
+        """Whether the dropped object has come to rest on the palm, from ``seen``, its
+        estimated positions one per step, of which the last :attr:`settle_window` count.
+
+        Over that window the mean of its later half has moved from the mean of its earlier
+        half by less than the config's ``settle_speed`` times the time between them, give or
+        take twice that shift's standard error from the readings' scatter about the two
+        means. One reading's speed is the vision noise's over a step (at 5 mm about 0.7 m/s:
+        every noisy settle ran to its time-out); at rest at 5 mm the shift of the means alone
+        is about the settle speed itself (median 0.012 m/s), hence the allowance.
         """
-        n = max(4, round(self.config.settle_time / self.dt))
-        while len(seen) > n:
-            seen.popleft()
+        n = self.settle_window
         if len(seen) < n:
             return False
-        window = np.array(seen)
+        window = np.array(list(seen)[-n:])
         half = n // 2
         early, late = window[:half], window[n - half :]
         shift = float(np.linalg.norm(late.mean(axis=0) - early.mean(axis=0)))

@@ -259,9 +259,9 @@ def test_the_object_is_at_rest_by_its_mean_speed_over_the_window_not_one_reading
     t = policy.dt * np.arange(window)[:, None]
     moving = deque(np.array([2.0 * CFG.settle_speed, 0.0, 0.0]) * t)
     assert not policy.at_rest(moving)
-    # Older readings than the window are dropped.
-    long = deque([np.full(3, 1.0)] * window + [np.zeros(3)] * window)
-    assert policy.at_rest(long) and len(long) == window
+    # Only the last window counts.
+    assert policy.settle_window == window
+    assert policy.at_rest([np.full(3, 1.0)] * window + [np.zeros(3)] * window)
 
 
 def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
