@@ -109,9 +109,10 @@ class ExpertConfig:
         roll_cup_lower_time: ... over this long (s).
         approach_height: Height (m) of the open pre-grasp above the grasp pose.
         lift_height: Height (m) of the lift off the table.
-        settle_speed: The dropped object is settled on the palm once its mean estimated speed
-            (m/s) over ``settle_time`` (s) is below this ...
-        settle_time: ... (see ``settle_speed``; :meth:`ExpertPolicy.at_rest`).
+        settle_speed: The dropped object is settled on the palm below this estimated speed
+            (m/s; raised by the vision noise's own, :func:`controllers.palm_policies.seems_still`)
+            held for ``settle_time`` (s) ...
+        settle_time: ... (see ``settle_speed``).
         settle_timeout: ... or after this long (s) in the settle phase anyway.
         settled_time: Time (s) the object must rest on the target face before the finger
             corrections stop.

@@ -68,7 +68,6 @@ action (or, in tilt mode, the tilt action).
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
@@ -78,6 +77,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.cycle_tracking import CycleTracker
 from controllers.drop_plan import DropPlan, plan_drop_spot, shortest_roll
 from controllers.env_view import roll_env_view
 from controllers.episode_batch import EpisodePolicy
@@ -219,10 +219,11 @@ class ExpertEpisode:
         released_by: Why the transport released the object (None before).
         slide: Hand-frame slide (m) of the hand during the release.
         keep_tilt: Whether the palm keeps its drop tilt through the landing.
+        rest: Time (s) the dropped object has been seen still in ``SETTLE``.
         wall: Whether the fingers rise as a wall in ``SETTLE`` (decided at its first step:
             the object seen wholly before the knuckle line); None before.
-        settle_seen: The estimated object positions of the last
-            :attr:`ExpertPolicy.settle_window` steps of ``SETTLE`` (:meth:`ExpertPolicy.at_rest`).
+        settle_tracker: The tracker whose velocity estimate ``SETTLE`` judges rest by
+            (:func:`controllers.palm_policies.seems_still`); None before its first step.
         bend: Overshoot bend (rad) of the four fingers' J3 while rolling.
         push: The finger pushing against a deviation while rolling (None: none).
         still: Time (s) the object has rested on the target face while rolling.
@@ -263,8 +264,9 @@ class ExpertEpisode:
     released_by: ReleaseCause | None = None
     slide: FloatArray = field(default_factory=lambda: np.zeros(3))
     keep_tilt: bool = True
+    rest: float = 0.0
     wall: bool | None = None
-    settle_seen: deque[FloatArray] = field(default_factory=deque)
+    settle_tracker: CycleTracker | None = None
     bend: float = 0.0
     push: str | None = None
     still: float = 0.0
@@ -739,8 +741,13 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
         return seen and self.can_regrasp(ep)
 
     def _settle(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
-        """Level the palm (if it kept its tilt through the landing) until the object has come
-        to rest (:meth:`at_rest`, or ``settle_timeout``); then the fingers align.
+        """Level the palm (if it kept its tilt through the landing) until the object has been
+        seen still for ``settle_time`` (or ``settle_timeout``); then the fingers align.
+
+        Still is the palm expert's stall test (:func:`controllers.palm_policies.seems_still`
+        at ``settle_speed``) on a tracker of its own: under vision noise its velocity is
+        differenced over a window and the noise's own speed allowed (one reading's speed at
+        5 mm is about 0.7 m/s, which ran every noisy settle to its time-out).
 
         When the object is seen wholly before the knuckle line at the first step, as it
         lands (:func:`controllers.finger_corrections.over_fingers` of the vision estimate),
@@ -759,41 +766,15 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             rise = cfg.landing_wall * _smooth(ep.t / cfg.landing_wall_time)
             for j in _KNUCKLES:
                 target[j] = ep.start[j] + rise
-        pos, _ = self._object_pose(obs)
-        ep.settle_seen.append(pos)
-        while len(ep.settle_seen) > self.settle_window:
-            ep.settle_seen.popleft()
-        if not self.at_rest(ep.settle_seen) and ep.t <= cfg.settle_timeout:
+        if ep.settle_tracker is None:
+            palm = self.palm
+            ep.settle_tracker = CycleTracker(palm.prior, palm.dt, palm.velocity_window)
+        ep.settle_tracker.update(obs)
+        still = seems_still(ep.settle_tracker, cfg.settle_speed)
+        ep.rest = ep.rest + self.dt if still else 0.0
+        if ep.rest < cfg.settle_time and ep.t <= cfg.settle_timeout:
             return PhaseStep(target)
         return PhaseStep(target, Phase.ALIGN)
-
-    @property
-    def settle_window(self) -> int:
-        """Steps of the settle's rest test (:meth:`at_rest`): the config's ``settle_time``,
-        at least 4."""
-        return max(4, round(self.config.settle_time / self.dt))
-
-    def at_rest(self, seen: Sequence[FloatArray]) -> bool:
-        """Whether the dropped object has come to rest on the palm, from ``seen``, its
-        estimated positions one per step, of which the last :attr:`settle_window` count.
-
-        Over that window the mean of its later half has moved from the mean of its earlier
-        half by less than the config's ``settle_speed`` times the time between them, give or
-        take twice that shift's standard error from the readings' scatter about the two
-        means. One reading's speed is the vision noise's over a step (at 5 mm about 0.7 m/s:
-        every noisy settle ran to its time-out); at rest at 5 mm the shift of the means alone
-        is about the settle speed itself (median 0.012 m/s), hence the allowance.
-        """
-        n = self.settle_window
-        if len(seen) < n:
-            return False
-        window = np.array(list(seen)[-n:])
-        half = n // 2
-        early, late = window[:half], window[n - half :]
-        shift = float(np.linalg.norm(late.mean(axis=0) - early.mean(axis=0)))
-        scatter = np.concatenate([early - early.mean(axis=0), late - late.mean(axis=0)])
-        error = math.sqrt(float(np.sum(scatter.var(axis=0, ddof=2))) * 2.0 / half)
-        return shift < self.config.settle_speed * (n - half) * self.dt + 2.0 * error
 
     def _align(self, ep: ExpertEpisode, obs: FloatArray) -> PhaseStep:
         """Bring the side joints J4 of the fingers back to straight, lower the knuckle joints

@@ -91,16 +91,16 @@ MAX_BRAKE = 0.35
 BRAKE_MARGIN = 0.1
 
 
-def seems_still(tracker: CycleTracker) -> bool:
+def seems_still(tracker: CycleTracker, speed: float = STALL_SPEED) -> bool:
     """Whether the tracker's last estimate shows the object at rest: its speed below
-    :data:`STALL_SPEED` raised by :data:`STALL_NOISE` times the vision noise's own speed
-    (``tracker.speed_noise``). False before the first observation."""
+    ``speed`` (m/s, default :data:`STALL_SPEED`) raised by :data:`STALL_NOISE` times the
+    vision noise's own speed (``tracker.speed_noise``). False before the first observation."""
     state = tracker.state
     if state is None:
         return False
     v0, v1, v2 = state.velocity.tolist()
-    speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
-    return speed < STALL_SPEED + STALL_NOISE * tracker.speed_noise
+    seen = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)  # np.linalg.norm
+    return seen < speed + STALL_NOISE * tracker.speed_noise
 
 
 def goal_face(orientations: NDArray[np.float64], desired_goal: NDArray[np.float64]) -> int:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import copy
 import math
-from collections import deque
 from typing import Any
 
 import gymnasium as gym
@@ -236,40 +235,40 @@ def test_settle_levels_the_palm_and_hands_over_to_the_alignment_once_the_object_
     episode.enter(Phase.SETTLE, {**episode.start, "mount_tilt": -0.1})
     old_palm = episode.palm
     episode.t = 0.5 * CFG.level_time
-    window = round(CFG.settle_time / policy.dt)
-    for _ in range(window - 1):  # seen still, but not yet for a whole window
-        step = policy.decide(episode, obs["observation"])
-        assert step.next_phase is None and -0.1 < step.targets["mount_tilt"] < 0.0
-    still = policy.decide(episode, obs["observation"])
+    first = policy.decide(episode, obs["observation"])  # one pose: no speed yet, still
+    assert first.next_phase is None and -0.1 < first.targets["mount_tilt"] < 0.0
+    assert episode.rest == pytest.approx(policy.dt)
+    moved = _raised(policy, obs, 0.01)  # seen 1 cm higher a step later: moving
+    assert policy.decide(episode, moved).next_phase is None and episode.rest == 0.0
+    episode.rest = CFG.settle_time
+    still = policy.decide(episode, moved)
     assert still.next_phase is Phase.ALIGN and episode.palm is old_palm
-    assert len(episode.settle_seen) == window
 
 
-def test_the_object_is_at_rest_by_its_mean_speed_over_the_window_not_one_readings(
-    palm: Any,
-) -> None:
-    _, policy, _ = palm
-    window = round(CFG.settle_time / policy.dt)
+def test_settle_ends_under_vision_noise_once_the_object_rests(palm: Any) -> None:
+    # Readings of the resting object scattered by 5 mm per corner: one reading's speed is
+    # about 0.7 m/s, yet the settle ends within a second, not at its time-out.
+    _, policy, obs = palm
+    episode = _episode(policy, obs)
+    episode.enter(Phase.SETTLE, episode.start)
     rng = np.random.default_rng(0)
-    # Readings scattered by 2 mm about a still position: each step's speed is ~0.3 m/s.
-    noisy = deque(rng.normal(0.0, 0.002, size=(window, 3)))
-    assert np.median(np.linalg.norm(np.diff(np.array(noisy), axis=0), axis=1)) / policy.dt > 0.2
-    assert policy.at_rest(noisy)
-    # Moving at twice the settle speed, without noise: not at rest.
-    t = policy.dt * np.arange(window)[:, None]
-    moving = deque(np.array([2.0 * CFG.settle_speed, 0.0, 0.0]) * t)
-    assert not policy.at_rest(moving)
-    # Only the last window counts.
-    assert policy.settle_window == window
-    assert policy.at_rest([np.full(3, 1.0)] * window + [np.zeros(3)] * window)
+    vision = policy.layout.blocks["vision"]
+    steps = 0
+    while True:
+        vector = obs["observation"].copy()
+        vector[vision] += rng.normal(0.0, 0.005, size=vector[vision].shape)
+        steps += 1
+        episode.t += policy.dt
+        if policy.decide(episode, vector).next_phase is Phase.ALIGN:
+            break
+    assert steps * policy.dt < 1.0 < CFG.settle_timeout
 
 
 def test_settle_gives_up_waiting_after_the_settle_timeout(palm: Any) -> None:
     _, policy, obs = palm
     episode = _episode(policy, obs)
     episode.enter(Phase.SETTLE, episode.start)
-    episode.settle_seen.extend(np.full(3, 10.0) * k for k in range(5))  # seen moving
-    episode.t = CFG.settle_timeout + policy.dt
+    episode.t = CFG.settle_timeout + policy.dt  # not yet seen still for settle_time
     assert policy.decide(episode, obs["observation"]).next_phase is Phase.ALIGN
 
 
