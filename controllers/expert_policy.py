@@ -767,8 +767,7 @@ class ExpertPolicy(EpisodePolicy[ExpertEpisode]):
             for j in _KNUCKLES:
                 target[j] = ep.start[j] + rise
         if ep.settle_tracker is None:
-            palm = self.palm
-            ep.settle_tracker = CycleTracker(palm.prior, palm.dt, palm.velocity_window)
+            ep.settle_tracker = self.palm.new_tracker()
         ep.settle_tracker.update(obs)
         still = seems_still(ep.settle_tracker, cfg.settle_speed)
         ep.rest = ep.rest + self.dt if still else 0.0

@@ -204,10 +204,15 @@ class TiltPolicy(EpisodePolicy[TiltEpisode]):
         return [] if episode is None else list(episode.log)
 
     # --- per-episode state -----------------------------------------------------------------
+    def new_tracker(self) -> CycleTracker:
+        """A contact-cycle tracker of this policy's prior, control period and velocity window
+        (each episode's; the full expert's settle judges rest by one too)."""
+        return CycleTracker(self.prior, self.dt, self.velocity_window)
+
     def new_episode(self, desired_goal: NDArray[np.float64]) -> TiltEpisode:
         """The state of a new episode whose goal is ``desired_goal`` (its target face)."""
         return TiltEpisode(
-            tracker=CycleTracker(self.prior, self.dt, self.velocity_window),
+            tracker=self.new_tracker(),
             target=goal_face(self._orientations, desired_goal),
             epsilon=self._episode_epsilon(),
         )
